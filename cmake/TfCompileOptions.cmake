@@ -1,0 +1,56 @@
+# Project-wide warning and sanitizer settings, applied to project targets only
+# (third-party headers come in through imported targets and so as SYSTEM includes).
+add_library(tf_warnings INTERFACE)
+target_compile_options(tf_warnings INTERFACE -Wall -Wextra -Werror
+  # GCC 12 reports Eigen's fixed-size temporaries as maybe-uninitialized once they are
+  # inlined into project code (a known false positive); every other warning stays an error.
+  $<$<CXX_COMPILER_ID:GNU>:-Wno-maybe-uninitialized>)
+
+add_library(tf_sanitizers INTERFACE)
+if(TF_SANITIZE)
+  target_compile_options(tf_sanitizers INTERFACE -fsanitize=address,undefined -fno-omit-frame-pointer)
+  target_link_options(tf_sanitizers INTERFACE -fsanitize=address,undefined)
+endif()
+
+# tf_library(NAME FOLDER [PUBLIC deps...] [PRIVATE deps...]): a folder's library from every
+# FOLDER/src/*.cpp, with its public headers under FOLDER/include/tf/<ns>/.
+function(tf_library name)
+  cmake_parse_arguments(ARG "" "" "PUBLIC;PRIVATE" ${ARGN})
+  file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
+  if(NOT sources)
+    # A folder whose issue has not landed yet is headers only.
+    add_library(${name} INTERFACE)
+    target_include_directories(${name} INTERFACE ${CMAKE_CURRENT_SOURCE_DIR}/include)
+    target_link_libraries(${name} INTERFACE ${ARG_PUBLIC})
+    return()
+  endif()
+  add_library(${name} STATIC ${sources})
+  target_include_directories(${name} PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+  target_link_libraries(${name} PUBLIC ${ARG_PUBLIC} PRIVATE ${ARG_PRIVATE} tf_warnings tf_sanitizers)
+  set_target_properties(${name} PROPERTIES POSITION_INDEPENDENT_CODE ON)
+endfunction()
+
+# tf_executable(NAME SOURCES... LIBS ...): a program in build/bin.
+function(tf_executable name)
+  cmake_parse_arguments(ARG "" "" "SOURCES;LIBS" ${ARGN})
+  add_executable(${name} ${ARG_SOURCES})
+  target_link_libraries(${name} PRIVATE ${ARG_LIBS} tf_version tf_warnings tf_sanitizers)
+endfunction()
+
+# tf_test(NAME SOURCES... LIBS ... [TIMEOUT s] [LABELS ...]): one GoogleTest executable, its
+# tests registered with CTest one by one (gtest_discover_tests).
+include(GoogleTest)
+function(tf_test name)
+  cmake_parse_arguments(ARG "" "TIMEOUT" "SOURCES;LIBS;LABELS" ${ARGN})
+  if(NOT ARG_TIMEOUT)
+    set(ARG_TIMEOUT 300)
+  endif()
+  add_executable(${name} ${ARG_SOURCES})
+  target_link_libraries(${name} PRIVATE ${ARG_LIBS} GTest::gtest GTest::gmock GTest::gtest_main
+                                        tf_version tf_warnings tf_sanitizers)
+  target_compile_definitions(${name} PRIVATE TF_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
+                                             TF_BINARY_DIR="${CMAKE_BINARY_DIR}")
+  set_target_properties(${name} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60
+                       PROPERTIES TIMEOUT ${ARG_TIMEOUT} LABELS "${ARG_LABELS}")
+endfunction()

@@ -1,0 +1,41 @@
+#include "tf/sim/mesh.hpp"
+
+#include <cmath>
+#include <limits>
+
+namespace tf::sim {
+
+Eigen::Vector3d Image::sample_bilinear(double u, double v) const {
+  if (empty()) return {0.0, 0.0, 0.0};
+  // Wrap to [0,1) (textures repeat), then to pixel centres: u right, v up, row 0 at the top.
+  u -= std::floor(u);
+  v -= std::floor(v);
+  const double x = u * width - 0.5;
+  const double y = (1.0 - v) * height - 0.5;
+  const int x0 = static_cast<int>(std::floor(x));
+  const int y0 = static_cast<int>(std::floor(y));
+  const double fx = x - x0;
+  const double fy = y - y0;
+  auto px = [&](int xi, int yi) {
+    xi = ((xi % width) + width) % width;
+    yi = ((yi % height) + height) % height;
+    const std::uint8_t* p = &rgb[(static_cast<size_t>(yi) * width + xi) * 3];
+    return Eigen::Vector3d(p[0], p[1], p[2]) / 255.0;
+  };
+  return (1 - fy) * ((1 - fx) * px(x0, y0) + fx * px(x0 + 1, y0)) +
+         fy * ((1 - fx) * px(x0, y0 + 1) + fx * px(x0 + 1, y0 + 1));
+}
+
+Bounds bounds(const Vertices& V) {
+  Bounds b;
+  const double inf = std::numeric_limits<double>::infinity();
+  b.min.setConstant(inf);
+  b.max.setConstant(-inf);
+  for (Eigen::Index i = 0; i < V.rows(); ++i) {
+    b.min = b.min.cwiseMin(V.row(i).transpose());
+    b.max = b.max.cwiseMax(V.row(i).transpose());
+  }
+  return b;
+}
+
+}  // namespace tf::sim

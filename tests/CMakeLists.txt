@@ -1,0 +1,15 @@
+# One GoogleTest executable per test file: tests/<folder>/test_*.cpp links that folder's library.
+function(tf_tests_for folder libs)
+  file(GLOB test_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${folder}/test_*.cpp)
+  foreach(src ${test_sources})
+    get_filename_component(stem ${src} NAME_WE)
+    tf_test(${folder}_${stem} SOURCES ${src} LIBS ${libs} LABELS ${folder})
+  endforeach()
+endfunction()
+
+tf_tests_for(sim "tf_sim;embree;TBB::tbb")
+tf_tests_for(vision "tf_vision;${OpenCV_LIBS};apriltag::apriltag")
+tf_tests_for(hal "tf_hal;PkgConfig::MODBUS")
+tf_tests_for(firmware "tf_fw;tf_hil;PkgConfig::MODBUS")
+tf_tests_for(hil_mocks "tf_hil;PkgConfig::MODBUS")
+tf_tests_for(host "tf_host;tf_hil;PkgConfig::HTTPLIB;SQLite::SQLite3")
