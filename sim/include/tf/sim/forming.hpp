@@ -1,0 +1,51 @@
+#pragma once
+// The forming simulation's public API (paper §3.2): a mold in, the formed sheet out, with
+// the flat-to-formed correspondence the print image needs (the sheet keeps its connectivity:
+// vertex i sits at flat_mm.row(i) on the printed sheet and at formed.row(i) after forming).
+#include <Eigen/Core>
+#include <string>
+#include <vector>
+
+#include "tf/sim/mesh.hpp"
+#include "tf/sim/params.hpp"
+#include "tf/sim/progress.hpp"
+#include "tf/sim/sheet.hpp"
+
+namespace tf::sim {
+
+struct SimulationOptions {
+  int target_triangles = 10000;  // sheet resolution
+  double max_wall_time_s = 0;    // 0: no limit
+};
+
+struct PhaseReport {
+  std::string name;              // "relaxation", "raise", "vacuum"
+  double simulated_time_s = 0;
+  int steps = 0;
+  int newton_iterations = 0;
+  double wall_time_s = 0;
+};
+
+struct FormingResult {
+  Faces F;                        // the sheet's triangles
+  Eigen::Matrix<double, Eigen::Dynamic, 2> flat_mm;  // flat sheet, mm, origin at the sheet centre,
+                                                     // x right, y away from the operator
+  Vertices formed;                // formed sheet, metres, in the MOLD file's own coordinates
+  Eigen::VectorXd thickness_m;    // per face, after forming
+  std::vector<VertexState> state; // per vertex at the end (free, clamped, glued)
+  std::vector<PhaseReport> phases;
+  std::string termination;        // why the simulation stopped ("all free vertices glued", ...)
+  bool completed = false;         // false: stopped early (see termination), result is partial
+  std::vector<std::string> warnings;
+};
+
+}  // namespace tf::sim
+
+namespace tf::sim {
+// Runs relaxation, raise and vacuum for `mold` (metres, in its file's coordinates; placed on
+// the platform internally). Throws tf::sim::Error for input it cannot simulate (a mold larger
+// than the sheet's forming area or taller than the chamber, bad parameters); a run that cannot
+// continue returns what it has with completed = false and the reason in termination.
+FormingResult simulate_forming(const Mesh& mold, const Params& params, const SimulationOptions& options,
+                               const ProgressFn& progress = {});
+}  // namespace tf::sim
