@@ -1,0 +1,57 @@
+#pragma once
+// Bending: the discrete-shell hinge energy (Grinspun et al. 2003) as written in the paper:
+//   E_b = sum_e  Y h_e^3 / (12 (1 - nu^2)) * 3 lbar_e^2 / A_s * (theta_e - thetabar_e)^2,
+// h_e the mean thickness of the hinge's two faces, A_s their summed rest area, lbar_e the rest
+// length of the hinge edge (the mean of the two faces' rest lengths of that edge: plasticity
+// gives each face its own rest shape), theta_e the signed dihedral angle of dihedral_angle.hpp,
+// thetabar_e = Sheet::rest_angle.
+#include <Eigen/Core>
+
+#include "tf/sim/dihedral_angle.hpp"
+#include "tf/sim/energy.hpp"
+#include "tf/sim/params.hpp"
+#include "tf/sim/sheet.hpp"
+
+namespace tf::sim {
+
+// k_e of E = k_e (theta - thetabar)^2.
+inline double hinge_stiffness(double youngs_modulus_pa, double nu, double mean_thickness_m,
+                              double rest_edge_sq_len, double summed_rest_area) {
+  const double h = mean_thickness_m;
+  return youngs_modulus_pa * h * h * h / (12.0 * (1.0 - nu * nu)) * 3.0 * rest_edge_sq_len / summed_rest_area;
+}
+
+// One hinge (x0 x1 edge, x2 left, x3 right): k (theta - rest)^2 with gradient / Hessian.
+double bending_hinge_energy(const Eigen::Vector3d& x0, const Eigen::Vector3d& x1, const Eigen::Vector3d& x2,
+                            const Eigen::Vector3d& x3, double rest_angle, double stiffness, Vec12* grad,
+                            Mat12* hess);
+
+// The corner of face f holding vertex v (0..2), or -1: locates a hinge edge in
+// Sheet::rest_sq_len (the hinge edge of f0 is the one opposite v2, of f1 the one opposite v3).
+int corner_of(const Faces& F, int f, int v);
+
+// Per-hinge stiffness from the sheet's current rest shape and thickness.
+Eigen::VectorXd hinge_stiffnesses(const Sheet& sheet, double youngs_modulus_pa, double nu);
+
+// Shared by BendingEnergy and ViscousBendingEnergy. Parallel over hinges (TBB); triplets are
+// appended 144 per hinge in hinge order.
+double evaluate_bending_hinges(const std::vector<Hinge>& hinges, const Eigen::VectorXd& rest_angle,
+                               const Eigen::VectorXd& stiffness, const Eigen::VectorXd& x,
+                               Eigen::VectorXd* grad, Triplets* hess, bool project_psd);
+
+class BendingEnergy final : public EnergyTerm {
+ public:
+  // Keeps a reference to the sheet (rest angles, rest shape and thickness read at every
+  // evaluation).
+  BendingEnergy(const Sheet& sheet, const Params& params);
+  std::string_view name() const override { return "bending"; }
+  double evaluate(const Eigen::VectorXd& x, Eigen::VectorXd* grad, Triplets* hess,
+                  bool project_psd) const override;
+
+ private:
+  const Sheet& sheet_;
+  double youngs_modulus_pa_;
+  double poisson_ratio_;
+};
+
+}  // namespace tf::sim
