@@ -30,6 +30,8 @@ struct Material {
   Eigen::Vector3d diffuse_rgb{0.8, 0.8, 0.8};  // linear-ish display colour in [0,1]
   int texture = -1;                            // index into Mesh::textures, -1 when untextured
   std::string texture_path;                    // as named by the model file (kept for messages)
+  std::string texture_file;   // texture_path resolved against the model's folder ("" if none)
+  std::string texture_error;  // why the texture could not be loaded ("" when loaded or none)
 };
 
 struct Mesh {
