@@ -119,14 +119,16 @@ class ControlCore {
   };
   void enter(State s, double now_s);
   void latch(FaultCause cause, int zone, double now_s);
+  // A fault condition present in the inputs right now (e-stop, limits, sensors, status
+  // bits, over-temperature); kNone if none. Used both to latch and to refuse a reset.
+  FaultCause present_condition(const Inputs& in, double now_s, int& zone) const;
   void check_interlocks(const Inputs& in, double now_s);
-  void check_sensors(const Inputs& in, double now_s);
   void check_heaters(const Inputs& in, double now_s);
-  bool cause_still_present(const Inputs& in, double now_s) const;
   void run_state(const Inputs& in, double now_s);
   void drive_heaters(const Inputs& in, double now_s);
   void ramp_platform(double target_m_s, double dt);
   bool sensor_fresh(const SensorValue& v, double now_s) const;
+  double sheet_limit_c() const;
 
   FirmwareConfig cfg_;
   HeaterScheduler heaters_;
@@ -146,6 +148,7 @@ class ControlCore {
   // Closed loop on the sheet.
   double loop_integral_ = 0.0;
   double loop_output_ = 1.0;
+  int slot_ = 0;  // tick index inside the heater window
   // All heater outputs off since (for the inferred SSR short).
   double all_off_since_s_ = 0.0;
   std::array<ZoneWatch, kMaxZones> zw_{};

@@ -64,6 +64,7 @@ struct FirmwareConfig {
   double loop_break_full_duty = 0.99;
   double loop_break_time_s = 60.0;
   double loop_break_band_c = 3.0;
+  double loop_break_below_c = 300.0;  // above this a zone at full output may be at equilibrium
   double ssr_short_settle_s = 20.0;
   double ssr_short_rise_c = 5.0;
   // Closed loop on the sheet (PI on the IR temperature, output scales the zone profile).

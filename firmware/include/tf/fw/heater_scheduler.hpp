@@ -2,8 +2,9 @@
 // Staggered duty windows for N heater zones: each zone is on for duty × time base per window,
 // placed so the zone power switched on at any instant never exceeds the configured peak.
 // Windows are laid out in ticks ("slots"); a zone gets one contiguous run where one fits
-// under the peak, otherwise the least-loaded free slots; what does not fit is cut (the peak
-// wins over the duty) and reported. Fixed-size storage: no allocation.
+// under the peak, otherwise the remaining slots under the peak. When the demand exceeds the
+// peak, all duties shrink by one common factor until the layout fits (the peak wins over the
+// duty) and plan() reports it. Fixed-size storage: no allocation.
 #include <array>
 #include <cstdint>
 
@@ -26,6 +27,8 @@ class HeaterScheduler {
   double granted(int zone) const { return granted_[static_cast<std::size_t>(zone)]; }
 
  private:
+  // One layout attempt; true if some zone did not fit.
+  bool layout(const std::array<double, kMaxZones>& duty);
   int zone_count_;
   int slots_;
   double peak_w_;

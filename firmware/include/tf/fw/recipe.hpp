@@ -9,7 +9,7 @@
 namespace tf::fw {
 
 // Materials with a hard forming-temperature cap (the upper end of the usual forming window;
-// PVC's cap is where it degrades). Values: /work docs/firmware.md.
+// PVC's cap is where it degrades). Values and sources: docs/firmware.md.
 enum class Material : std::uint16_t { kCustom = 0, kHips = 1, kAbs = 2, kPetg = 3, kPmma = 4, kPc = 5, kPvc = 6 };
 inline constexpr int kMaterialCount = 7;
 const char* material_name(Material m);
@@ -48,6 +48,7 @@ enum class RecipeCheck : std::uint16_t {
   kNeedsMissingSensor = 7,  // ends on IR / sag beam / closed loop the machine does not have
   kBadEnum = 8,
   kNotReady = 9,            // Start outside Ready
+  kNotFinite = 10,          // a NaN or infinite value
 };
 const char* recipe_check_text(RecipeCheck c);
 RecipeCheck check_recipe(const Recipe& r, const FirmwareConfig& cfg);
