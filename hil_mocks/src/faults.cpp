@@ -90,7 +90,7 @@ void set_fault(Faults& f, std::string_view name, bool on) {
     v[zone_index(name, arg, v)] = on;
   };
   auto comm = [&](CommFault kind) {
-    if (!has_arg || arg.empty()) unknown(name, "this fault needs a device name, e.g. " + std::string(key) + ":ir_sensor");
+    if (!has_arg || arg.empty()) unknown(name, "this fault needs a device name, e.g. " + std::string(key) + ":zone1");
     if (on) f.comm[std::string(arg)] = kind;
     else f.comm.erase(std::string(arg));
   };

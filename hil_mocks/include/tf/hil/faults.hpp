@@ -1,7 +1,8 @@
 #pragma once
 // Fault injection: one switch per interlock the controller must catch, each switchable at run
 // time. Zone faults are per zone; communication faults are per mock field device (by its name
-// in the machine config, e.g. "zone1_controller", "platform_drive").
+// in the machine config: "zone1"..., "platform_drive", "vacuum_sensor",
+// "sheet_temperature_sensor", "io_module").
 #include <map>
 #include <string>
 #include <string_view>
@@ -47,7 +48,7 @@ struct FaultDescription {
 const std::vector<FaultDescription>& fault_catalogue();
 
 // Sets (on = true) or clears the fault NAME ("vacuum_leak", "heater_runaway:2",
-// "device_garbage:ir_sensor"). Throws HilError naming the fault and listing the valid ones.
+// "device_garbage:sheet_temperature_sensor"). Throws HilError naming the fault and listing the valid ones.
 void set_fault(Faults& faults, std::string_view name, bool on = true);
 
 }  // namespace tf::hil
