@@ -1,0 +1,224 @@
+// Backward Euler + Newton on simple spring sheets: static sag (stable, symmetric), the
+// incremental potential's decrease, dissipation, step halving, both linear solvers.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <map>
+
+#include "spring_terms.hpp"
+#include "tf/sim/error.hpp"
+#include "tf/sim/integrator.hpp"
+#include "tf/sim/sheet_mesh.hpp"
+
+namespace tf::sim {
+namespace {
+
+using testing::ConstantGravity;
+using testing::SpringTerm;
+
+struct SpringSheet {
+  Sheet sheet;
+  Eigen::VectorXd mass;  // per vertex
+  std::vector<bool> fixed;
+  Eigen::VectorXd x0;
+};
+
+SpringSheet small_sheet(int triangles) {
+  Params p;
+  p.sheet_width_mm = 100;
+  p.sheet_length_mm = 100;
+  p.clamp_overlap_mm = 0;
+  SpringSheet s{make_sheet(p, triangles), {}, {}, {}};
+  const int n = s.sheet.num_vertices();
+  s.mass = Eigen::VectorXd::Constant(n, 0.01 * 1.33 / n);  // 1.33 kg/m^2 over 0.01 m^2
+  s.fixed.resize(n);
+  for (int v = 0; v < n; ++v) s.fixed[v] = s.sheet.state[v] == VertexState::kClamped;
+  s.x0 = flatten(s.sheet.X_flat);
+  return s;
+}
+
+Eigen::VectorXd per_dof(const Eigen::VectorXd& m) {
+  Eigen::VectorXd r(3 * m.size());
+  for (Eigen::Index i = 0; i < m.size(); ++i) r.segment<3>(3 * i).setConstant(m[i]);
+  return r;
+}
+
+// Runs to time T with adaptive steps, returns positions; checks each step's potential drop.
+Eigen::VectorXd run(const SpringSheet& s, double T, double k, LinearSolverKind kind, int* steps = nullptr) {
+  const SpringTerm springs = SpringTerm::from_mesh(s.sheet.F, s.sheet.X_flat, k);
+  const ConstantGravity gravity(s.mass, 9.81);
+  NewtonSettings ns;
+  ns.solver = kind;
+  ns.tolerance_m = 1e-10;
+  BackwardEulerSolver solver(per_dof(s.mass), ns);
+  StepSizeController ctl{1e-3, 1e-7, 0.05};
+  Eigen::VectorXd x = s.x0, v = Eigen::VectorXd::Zero(x.size());
+  double t = 0;
+  int n = 0;
+  while (t < T - 1e-12) {
+    const double dt = std::min(ctl.dt, T - t);
+    Eigen::VectorXd x1;
+    const StepResult r = solver.step(x, v, s.x0, s.fixed, dt, {&springs, &gravity}, &x1);
+    if (!r.converged) {
+      EXPECT_TRUE(ctl.rejected()) << r.failure;
+      continue;
+    }
+    EXPECT_LE(r.potential_end, r.potential_start + 1e-15) << "step " << n;
+    v = (x1 - x) / dt;
+    x = x1;
+    t += dt;
+    ++n;
+    ctl.accepted(r.newton_iterations);
+  }
+  if (steps) *steps = n;
+  return x;
+}
+
+int mirror_of(const Sheet& s, int v, bool mirror_x, bool mirror_y) {
+  Eigen::RowVector3d target = s.X_flat.row(v);
+  if (mirror_x) target.x() = -target.x();
+  if (mirror_y) target.y() = -target.y();
+  int best = -1;
+  double bd = 1e9;
+  for (int w = 0; w < s.num_vertices(); ++w) {
+    const double d = (s.X_flat.row(w) - target).norm();
+    if (d < bd) bd = d, best = w;
+  }
+  return bd < 1e-9 ? best : -1;
+}
+
+TEST(Integrator, ClampedSpringSheetSagsToAStableSymmetricShape) {
+  const SpringSheet s = small_sheet(400);
+  const double k = 50.0;
+  const Eigen::VectorXd x1 = run(s, 2.0, k, LinearSolverKind::kEigenLDLT);
+  const Eigen::VectorXd x2 = run(s, 4.0, k, LinearSolverKind::kEigenLDLT);
+  const double sag1 = -x1(Eigen::seqN(2, x1.size() / 3, 3)).minCoeff();
+  const double sag2 = -x2(Eigen::seqN(2, x2.size() / 3, 3)).minCoeff();
+  EXPECT_GT(sag1, 1e-4);                       // it sags
+  EXPECT_NEAR(sag1, sag2, 1e-6 * sag2 + 1e-9);  // and has stopped moving
+  // Static equilibrium: the spring forces balance gravity at every free vertex.
+  const SpringTerm springs = SpringTerm::from_mesh(s.sheet.F, s.sheet.X_flat, k);
+  const ConstantGravity gravity(s.mass, 9.81);
+  Eigen::VectorXd g = Eigen::VectorXd::Zero(x2.size());
+  springs.evaluate(x2, &g, nullptr, false);
+  gravity.evaluate(x2, &g, nullptr, false);
+  double worst = 0;
+  for (int v = 0; v < s.sheet.num_vertices(); ++v)
+    if (!s.fixed[v]) worst = std::max(worst, g.segment<3>(3 * v).norm() / (s.mass[v] * 9.81));
+  EXPECT_LT(worst, 1e-4);
+  // Mirror symmetric in x and in y.
+  for (int v = 0; v < s.sheet.num_vertices(); ++v) {
+    for (auto [mx, my] : {std::pair{true, false}, std::pair{false, true}}) {
+      const int w = mirror_of(s.sheet, v, mx, my);
+      ASSERT_GE(w, 0) << "the lattice is not mirror symmetric at vertex " << v;
+      EXPECT_NEAR(x2[3 * v + 2], x2[3 * w + 2], 1e-9);
+      EXPECT_NEAR(x2[3 * v] * (mx ? -1 : 1), x2[3 * w], 1e-9);
+    }
+  }
+}
+
+TEST(Integrator, EigenAndCholmodGiveTheSameSteps) {
+  const SpringSheet s = small_sheet(300);
+  const Eigen::VectorXd a = run(s, 0.2, 50, LinearSolverKind::kEigenLDLT);
+  const Eigen::VectorXd b = run(s, 0.2, 50, LinearSolverKind::kCholmod);
+  EXPECT_LT((a - b).cwiseAbs().maxCoeff(), 1e-9);
+}
+
+TEST(Integrator, BackwardEulerDissipatesMechanicalEnergy) {
+  // A sheet released from a stretched, lifted state, no gravity: kinetic + elastic energy must
+  // never rise (backward Euler is dissipative; a sign error in inertia or gradient breaks it).
+  SpringSheet s = small_sheet(200);
+  const SpringTerm springs = SpringTerm::from_mesh(s.sheet.F, s.sheet.X_flat, 50);
+  BackwardEulerSolver solver(per_dof(s.mass));
+  Eigen::VectorXd x = s.x0, v = Eigen::VectorXd::Zero(x.size());
+  for (int i = 0; i < s.sheet.num_vertices(); ++i)
+    if (!s.fixed[i]) x[3 * i + 2] = 0.01 * std::cos(20 * x[3 * i]) * std::cos(20 * x[3 * i + 1]);
+  auto energy = [&](const Eigen::VectorXd& xx, const Eigen::VectorXd& vv) {
+    double ke = 0;
+    for (int i = 0; i < s.sheet.num_vertices(); ++i) ke += 0.5 * s.mass[i] * vv.segment<3>(3 * i).squaredNorm();
+    return ke + springs.evaluate(xx, nullptr, nullptr, false);
+  };
+  double E = energy(x, v);
+  for (int k = 0; k < 40; ++k) {
+    Eigen::VectorXd x1;
+    const StepResult r = solver.step(x, v, s.x0, s.fixed, 2e-3, {&springs}, &x1);
+    ASSERT_TRUE(r.converged) << r.failure;
+    v = (x1 - x) / 2e-3;
+    x = x1;
+    const double E1 = energy(x, v);
+    EXPECT_LE(E1, E * (1 + 1e-9)) << "step " << k;
+    E = E1;
+  }
+  EXPECT_GT(solver.timings().factorizations, 40);
+  EXPECT_EQ(solver.timings().symbolic_analyses, 1);  // pattern unchanged: analysed once
+}
+
+TEST(Integrator, FailedNewtonHalvesTheStep) {
+  SpringSheet s = small_sheet(200);
+  const SpringTerm springs = SpringTerm::from_mesh(s.sheet.F, s.sheet.X_flat, 50);
+  const ConstantGravity gravity(s.mass, 9.81);
+  NewtonSettings ns;
+  ns.max_iterations = 2;  // a big step cannot converge in 2 iterations
+  ns.tolerance_m = 1e-12;
+  BackwardEulerSolver solver(per_dof(s.mass), ns);
+  StepSizeController ctl{0.5, 1e-6, 0.5};
+  Eigen::VectorXd x = s.x0, v = Eigen::VectorXd::Zero(x.size()), x1;
+  int rejections = 0;
+  while (true) {
+    const StepResult r = solver.step(x, v, s.x0, s.fixed, ctl.dt, {&springs, &gravity}, &x1);
+    if (r.converged) break;
+    EXPECT_FALSE(r.failure.empty());
+    ASSERT_TRUE(ctl.rejected());
+    ++rejections;
+  }
+  EXPECT_GT(rejections, 0);
+  EXPECT_LT(ctl.dt, 0.5);
+  StepSizeController tiny{1e-6, 1e-6, 1};
+  EXPECT_FALSE(tiny.rejected());  // cannot go below dt_min
+}
+
+TEST(SheetMesh, NearEquilateralLatticeWithClampedBorder) {
+  Params p;
+  for (int N : {500, 2500, 10000}) {
+    const Sheet s = make_sheet(p, N);
+    EXPECT_NEAR(s.num_faces(), N, 0.1 * N);
+    const double W = (p.sheet_width_mm - 2 * p.clamp_overlap_mm) * 1e-3;
+    const double L = (p.sheet_length_mm - 2 * p.clamp_overlap_mm) * 1e-3;
+    EXPECT_NEAR(s.volume.sum(), W * L * p.sheet_thickness_mm * 1e-3, 1e-12);  // covers the free area
+    int good = 0;
+    for (int f = 0; f < s.num_faces(); ++f) {
+      const Eigen::Vector3d l = s.rest_sq_len.row(f).cwiseSqrt();
+      const Eigen::Vector3d e1 = s.X_flat.row(s.F(f, 1)) - s.X_flat.row(s.F(f, 0));
+      const Eigen::Vector3d e2 = s.X_flat.row(s.F(f, 2)) - s.X_flat.row(s.F(f, 0));
+      EXPECT_GT(e1.cross(e2).z(), 0) << "face " << f << " is not CCW";
+      if (l.maxCoeff() / l.minCoeff() < 1.25) ++good;
+    }
+    EXPECT_GT(good, 0.9 * s.num_faces());  // all but the half triangles at the row ends
+    for (int v = 0; v < s.num_vertices(); ++v) {
+      const bool on_border = std::abs(std::abs(s.X_flat(v, 0)) - W / 2) < 1e-12 ||
+                             std::abs(std::abs(s.X_flat(v, 1)) - L / 2) < 1e-12;
+      EXPECT_EQ(on_border, s.state[v] == VertexState::kClamped);
+    }
+    // Every interior edge is a hinge: interior = (3F - border) / 2, border edges in one face.
+    std::map<std::pair<int, int>, int> count;
+    for (int f = 0; f < s.num_faces(); ++f)
+      for (int i = 0; i < 3; ++i) {
+        const int a = s.F(f, i), b = s.F(f, (i + 1) % 3);
+        ++count[{std::min(a, b), std::max(a, b)}];
+      }
+    int border_edges = 0;
+    for (const auto& [e, c] : count) border_edges += c == 1;
+    EXPECT_EQ(2 * static_cast<int>(s.hinges.size()), 3 * s.num_faces() - border_edges);
+    for (const Hinge& h : s.hinges) {
+      EXPECT_TRUE(s.F(h.f0, 0) == h.v2 || s.F(h.f0, 1) == h.v2 || s.F(h.f0, 2) == h.v2);
+      EXPECT_TRUE(s.F(h.f1, 0) == h.v3 || s.F(h.f1, 1) == h.v3 || s.F(h.f1, 2) == h.v3);
+    }
+  }
+  EXPECT_THROW(make_sheet(p, 3), Error);
+  p.clamp_overlap_mm = 130;
+  EXPECT_THROW(make_sheet(p, 1000), Error);
+}
+
+}  // namespace
+}  // namespace tf::sim
