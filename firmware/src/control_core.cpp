@@ -423,7 +423,10 @@ const Outputs& ControlCore::tick(const Inputs& in, double now_s) {
   if (in.command == Command::kReset) {
     if (out_.state == State::kFault) {
       int zone = -1;
-      if (present_condition(in, now_s, zone) == FaultCause::kNone) {
+      // The guard must be closed again before a guard fault resets; an unclamped sheet may
+      // stay unclamped (the operator takes it out).
+      const bool guard_ok = in.guard_closed || !(out_.fault_bits & fault_bit(FaultCause::kGuardOpen));
+      if (guard_ok && present_condition(in, now_s, zone) == FaultCause::kNone) {
         out_.fault_cause = FaultCause::kNone;
         out_.fault_bits = 0;
         out_.fault_zone = -1;

@@ -33,12 +33,13 @@ bool HeaterScheduler::plan(const std::array<double, kMaxZones>& duty) {
   double scale = demand_w > peak_w_ ? peak_w_ / demand_w : 1.0;
   std::array<double, kMaxZones> scaled{};
   bool cut = true;
-  for (int attempt = 0; attempt < 16 && cut; ++attempt, scale *= 0.93) {
+  for (int attempt = 0; attempt < 16 && cut; ++attempt) {
+    if (attempt > 0) scale *= 0.93;
     for (int z = 0; z < zone_count_; ++z)
       scaled[static_cast<std::size_t>(z)] = scale * std::clamp(duty[static_cast<std::size_t>(z)], 0.0, 1.0);
     cut = layout(scaled);
   }
-  return cut || demand_w > peak_w_ || scale < 1.0;
+  return cut || scale < 1.0;
 }
 
 bool HeaterScheduler::layout(const std::array<double, kMaxZones>& duty) {
