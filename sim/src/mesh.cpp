@@ -16,7 +16,7 @@ Eigen::Vector3d Image::sample_bilinear(double u, double v) const {
   const int y0 = static_cast<int>(std::floor(y));
   const double fx = x - x0;
   const double fy = y - y0;
-  auto px = [&](int xi, int yi) {
+  auto px = [&](int xi, int yi) -> Eigen::Vector3d {  // a value, not a dangling Eigen expression
     xi = ((xi % width) + width) % width;
     yi = ((yi % height) + height) % height;
     const std::uint8_t* p = &rgb[(static_cast<size_t>(yi) * width + xi) * 3];

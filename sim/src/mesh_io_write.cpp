@@ -1,4 +1,5 @@
 // write_stl (binary) and write_obj (positions, UVs, materials): millimetres in the file.
+#include <Eigen/Geometry>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
