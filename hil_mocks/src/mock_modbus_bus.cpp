@@ -2,6 +2,7 @@
 // hostile client only ever stalls itself) and on the server end of a socat pty pair for RTU
 // (one thread; frames delimited by their function code's length and the inter-frame gap, so
 // several unit ids share the bus as on RS-485).
+#include <arpa/inet.h>
 #include <fcntl.h>
 #include <modbus/modbus.h>
 #include <netinet/in.h>
@@ -126,6 +127,11 @@ std::unique_ptr<MockModbusBus> MockModbusBus::tcp(const std::string& host, int p
   bus->devices_ = std::move(devices);
   bus->shared_ = shared;
   bus->host_ = host;
+  in_addr parsed{};
+  if (inet_pton(AF_INET, host.c_str(), &parsed) != 1) {
+    throw HilError("mock Modbus TCP server: \"" + host + "\" is not an IPv4 address (e.g. 127.0.0.1)");
+  }
+  if (port < 0 || port > 65535) throw HilError("mock Modbus TCP server: port " + std::to_string(port) + " is not 0-65535");
   modbus_t* ctx = modbus_new_tcp(host.c_str(), port);
   if (ctx == nullptr) throw HilError("mock Modbus TCP server: bad address " + host + ":" + std::to_string(port));
   bus->listen_fd_ = modbus_tcp_listen(ctx, 16);
