@@ -7,6 +7,8 @@
 #include <array>
 #include <cctype>
 #include <cmath>
+#include <cstdint>
+#include <cstring>
 #include <assimp/Importer.hpp>
 #include <filesystem>
 #include <fstream>
@@ -111,16 +113,24 @@ void read_materials(const aiScene& scene, const std::string& path, const LoadOpt
   }
 }
 
-struct PositionLess {  // exact order on positions; NaN never reaches it (not welded)
-  bool operator()(const std::array<double, 3>& a, const std::array<double, 3>& b) const { return a < b; }
-};
+// Welding key: the bit patterns of the coordinates, so that NaN and Inf corners of one file
+// vertex weld too (validation then counts file vertices, not face corners); -0 becomes +0.
+using PositionKey = std::array<std::uint64_t, 3>;
+PositionKey position_key(const std::array<double, 3>& x) {
+  PositionKey k{};
+  for (int i = 0; i < 3; ++i) {
+    const double v = x[i] + 0.0;
+    std::memcpy(&k[i], &v, sizeof v);
+  }
+  return k;
+}
 
 void read_geometry(const aiScene& scene, double unit_m, bool weld_positions, Mesh& mesh) {
   std::vector<std::array<double, 3>> positions;
   std::vector<std::array<double, 2>> uvs;
   std::vector<std::array<int, 3>> faces, face_uvs;
   std::vector<int> face_mat;
-  std::map<std::array<double, 3>, int, PositionLess> weld;
+  std::map<PositionKey, int> weld;
   bool any_uv = false;
   for (unsigned k = 0; k < scene.mNumMeshes; ++k) {
     const aiMesh& am = *scene.mMeshes[k];
@@ -128,9 +138,8 @@ void read_geometry(const aiScene& scene, double unit_m, bool weld_positions, Mes
     for (unsigned i = 0; i < am.mNumVertices; ++i) {
       const aiVector3D& p = am.mVertices[i];
       const std::array<double, 3> x{p.x * unit_m, p.y * unit_m, p.z * unit_m};
-      const bool finite = std::isfinite(x[0]) && std::isfinite(x[1]) && std::isfinite(x[2]);
-      if (weld_positions && finite) {
-        auto [it, inserted] = weld.try_emplace(x, static_cast<int>(positions.size()));
+      if (weld_positions) {
+        auto [it, inserted] = weld.try_emplace(position_key(x), static_cast<int>(positions.size()));
         if (inserted) positions.push_back(x);
         vmap[i] = it->second;
       } else {
