@@ -26,10 +26,10 @@ namespace tf::sim {
 
 struct MoldOptions {
   // Negative mold: PLA wall between the cavity and the outside of the box, on the four sides.
-  double wall_thickness_mm = 4.0;
+  double wall_thickness_mm = 3.0;
   // Negative mold: solid floor between the model's highest point and the box's closed end.
   // Positive mold: thickness of the base plate under the model.
-  double base_thickness_mm = 4.0;
+  double base_thickness_mm = 3.0;
   // Positive mold: how far the base plate reaches beyond the model's footprint on each side.
   double margin_mm = 5.0;
   // Positive mold only: drill vent channels from the concave low points down through the plate.
@@ -95,6 +95,7 @@ struct UndercutReport {
   double reachable_area_mm2 = 0;
   double base_area_mm2 = 0;
   std::vector<int> faces;                  // indices of the undercut faces
+  std::vector<int> zero_draft_faces;       // indices of the reachable walls without draft
   std::vector<SurfaceClass> face_class;    // one per model face
 };
 
@@ -102,8 +103,9 @@ struct UndercutReport {
 // centroid (Embree) decide occlusion.
 UndercutReport find_undercuts(const Mesh& model, const UndercutOptions& options = {});
 
-// A PNG (oblique view from above) with undercut faces red, zero-draft walls orange, the rest
-// grey. Throws tf::sim::Error when the file cannot be written.
+// A PNG of two oblique views side by side (left from above, right from below, where the
+// overhangs' undersides show) with undercut faces red, zero-draft walls orange, the base
+// blue and the rest grey. Throws tf::sim::Error when the file cannot be written.
 void write_undercut_png(const Mesh& model, const UndercutReport& report, const std::string& path,
                         int width_px = 800, int height_px = 600);
 

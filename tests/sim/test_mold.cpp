@@ -1,0 +1,320 @@
+// Negative and positive molds, vents and repair (sim/include/tf/sim/mold.hpp). Every check is
+// against an independent computation: a brute-force point-to-triangle distance for the cavity,
+// analytic box / plate / vent volumes, an edge-pairing watertightness count beside CGAL's.
+#include <Eigen/Geometry>
+#include <Eigen/LU>
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <map>
+#include <numbers>
+#include <random>
+
+#include "tf/sim/error.hpp"
+#include "tf/sim/mold.hpp"
+#include "tf/sim/mold_boolean.hpp"
+#include "tf/sim/mold_shapes.hpp"
+
+using namespace tf::sim;
+
+namespace {
+
+constexpr double mm = 1e-3;
+
+// Closest distance from p to triangle abc (Ericson, Real-Time Collision Detection 5.1.5).
+double point_triangle_distance(const Eigen::Vector3d& p, const Eigen::Vector3d& a, const Eigen::Vector3d& b,
+                               const Eigen::Vector3d& c) {
+  const Eigen::Vector3d ab = b - a, ac = c - a, ap = p - a;
+  const double d1 = ab.dot(ap), d2 = ac.dot(ap);
+  if (d1 <= 0 && d2 <= 0) return (p - a).norm();
+  const Eigen::Vector3d bp = p - b;
+  const double d3 = ab.dot(bp), d4 = ac.dot(bp);
+  if (d3 >= 0 && d4 <= d3) return (p - b).norm();
+  const double vc = d1 * d4 - d3 * d2;
+  if (vc <= 0 && d1 >= 0 && d3 <= 0) return (p - (a + d1 / (d1 - d3) * ab)).norm();
+  const Eigen::Vector3d cp = p - c;
+  const double d5 = ab.dot(cp), d6 = ac.dot(cp);
+  if (d6 >= 0 && d5 <= d6) return (p - c).norm();
+  const double vb = d5 * d2 - d1 * d6;
+  if (vb <= 0 && d2 >= 0 && d6 <= 0) return (p - (a + d2 / (d2 - d6) * ac)).norm();
+  const double va = d3 * d6 - d5 * d4;
+  if (va <= 0 && (d4 - d3) >= 0 && (d5 - d6) >= 0) return (p - (b + (d4 - d3) / ((d4 - d3) + (d5 - d6)) * (c - b))).norm();
+  const double denom = 1.0 / (va + vb + vc);
+  return (p - (a + ab * vb * denom + ac * vc * denom)).norm();
+}
+
+double distance_to_mesh(const Eigen::Vector3d& p, const Mesh& m) {
+  double best = std::numeric_limits<double>::infinity();
+  for (Eigen::Index f = 0; f < m.F.rows(); ++f) {
+    best = std::min(best, point_triangle_distance(p, m.V.row(m.F(f, 0)), m.V.row(m.F(f, 1)), m.V.row(m.F(f, 2))));
+  }
+  return best;
+}
+
+// Every directed edge has exactly one reverse partner: closed and consistently oriented.
+bool edges_pair_up(const Mesh& m) {
+  std::map<std::pair<int, int>, int> count;
+  for (Eigen::Index f = 0; f < m.F.rows(); ++f) {
+    for (int k = 0; k < 3; ++k) ++count[{m.F(f, k), m.F(f, (k + 1) % 3)}];
+  }
+  for (const auto& [e, n] : count) {
+    if (n != 1) return false;
+    auto it = count.find({e.second, e.first});
+    if (it == count.end() || it->second != 1) return false;
+  }
+  return true;
+}
+
+Eigen::Vector3d apply(const Eigen::Matrix4d& T, const Eigen::Vector3d& p) {
+  return T.topLeftCorner<3, 3>() * p + T.topRightCorner<3, 1>();
+}
+
+// A small bumpy dome: curved, not axisymmetric, flat base on z = 0.
+Mesh test_dome() {
+  Mesh m = make_bumpy_dome(20 * mm, 0.08, 10, 28);
+  m.source_path = "dome.stl";
+  return m;
+}
+
+// Cylinder of radius R, height H with a cylindrical pit of radius r and depth d on top.
+Mesh cup(double R, double H, double r, double d, int segments) {
+  return make_revolved({{0, 0}, {R, 0}, {R, H}, {r, H}, {r, H - d}, {0, H - d}}, segments);
+}
+
+}  // namespace
+
+TEST(MoldShapes, VolumesOfBuiltSolidsMatchFormulas) {
+  EXPECT_NEAR(enclosed_volume(make_box({0, 0, 0}, {1, 2, 3})), 6.0, 1e-12);
+  // Equal-area 24-gon prism: exactly π r² h.
+  EXPECT_NEAR(enclosed_volume(make_cylinder(0.3, -0.2, 0.5, 1.0, 3.0, 24, true)), std::numbers::pi * 0.25 * 2.0, 1e-12);
+  EXPECT_NEAR(enclosed_volume(make_pyramid(2.0, 3.0)), 4.0, 1e-12);
+  EXPECT_TRUE(edges_pair_up(make_uv_sphere({0, 0, 0}, 1.0, 8, 12)));
+  EXPECT_TRUE(edges_pair_up(test_dome()));
+}
+
+TEST(NegativeMold, ClosedWithTheModelsCavityAndBoxMinusModelVolume) {
+  const Mesh model = test_dome();
+  MoldOptions o;
+  o.wall_thickness_mm = 3.0;
+  o.base_thickness_mm = 4.0;
+  const MoldResult r = make_negative_mold(model, o);
+  EXPECT_TRUE(r.repairs.empty());
+  ASSERT_GT(r.mesh.num_faces(), model.num_faces());
+  EXPECT_TRUE(edges_pair_up(r.mesh));
+  EXPECT_TRUE(is_closed_solid(r.mesh));
+
+  const Bounds b = bounds(model.V);
+  const double box = (b.size().x() + 6 * mm) * (b.size().y() + 6 * mm) * (b.max.z() + 4 * mm);
+  const double expected = box - enclosed_volume(model);
+  EXPECT_NEAR(r.volume_m3, expected, 1e-3 * expected);
+  EXPECT_NEAR(enclosed_volume(r.mesh), expected, 1e-3 * expected);
+
+  // Printed opening up: the box spans z in [0, height + base], the model's apex (its highest
+  // point) maps to the cavity's bottom, base thickness above the print bed.
+  const Bounds mb = bounds(r.mesh.V);
+  EXPECT_NEAR(mb.min.z(), 0.0, 1e-9);
+  EXPECT_NEAR(mb.max.z(), b.max.z() + 4 * mm, 1e-9);
+  EXPECT_NEAR(apply(r.model_to_mold, Eigen::Vector3d(0, 0, b.max.z())).z(), 4 * mm, 1e-9);
+
+  // Points sampled on the model's surface (not its base, which is the pour opening) lie on
+  // the mold's surface once moved into the mold's frame.
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  double worst = 0;
+  int samples = 0;
+  for (Eigen::Index f = 0; f < model.F.rows(); f += 3) {
+    const Eigen::Vector3d a = model.V.row(model.F(f, 0)), bb = model.V.row(model.F(f, 1)), c = model.V.row(model.F(f, 2));
+    if (std::max({a.z(), bb.z(), c.z()}) < 1e-9) continue;  // base
+    double s = u(rng), t = u(rng);
+    if (s + t > 1) s = 1 - s, t = 1 - t;
+    const Eigen::Vector3d p = a + s * (bb - a) + t * (c - a);
+    worst = std::max(worst, distance_to_mesh(apply(r.model_to_mold, p), r.mesh));
+    ++samples;
+  }
+  EXPECT_GT(samples, 100);
+  EXPECT_LT(worst, 0.05 * mm);
+
+  // And the other way: the mold's vertices are on the box or on the model.
+  const Eigen::Matrix4d back = r.model_to_mold.inverse();
+  double worst_back = 0;
+  for (Eigen::Index i = 0; i < r.mesh.V.rows(); ++i) {
+    const Eigen::Vector3d p = apply(back, r.mesh.V.row(i).transpose());
+    const bool on_box = std::abs(p.x() - (b.min.x() - 3 * mm)) < 1e-9 || std::abs(p.x() - (b.max.x() + 3 * mm)) < 1e-9 ||
+                        std::abs(p.y() - (b.min.y() - 3 * mm)) < 1e-9 || std::abs(p.y() - (b.max.y() + 3 * mm)) < 1e-9 ||
+                        std::abs(p.z()) < 1e-9 || std::abs(p.z() - (b.max.z() + 4 * mm)) < 1e-9;
+    if (!on_box) worst_back = std::max(worst_back, distance_to_mesh(p, model));
+  }
+  EXPECT_LT(worst_back, 0.05 * mm);
+}
+
+TEST(NegativeMold, CavityOpensAtTheBase) {
+  // The pyramid's base square becomes a square hole in the box's floor: the mold's area at the
+  // pour side equals the box's face minus the base.
+  const Mesh model = make_pyramid(20 * mm, 15 * mm);
+  MoldOptions o;
+  o.flip_negative_for_printing = false;
+  const MoldResult r = make_negative_mold(model, o);
+  double floor_area = 0;
+  for (Eigen::Index f = 0; f < r.mesh.F.rows(); ++f) {
+    const Eigen::Vector3d a = r.mesh.V.row(r.mesh.F(f, 0)), b = r.mesh.V.row(r.mesh.F(f, 1)), c = r.mesh.V.row(r.mesh.F(f, 2));
+    if (std::abs(a.z()) + std::abs(b.z()) + std::abs(c.z()) < 1e-12) floor_area += 0.5 * (b - a).cross(c - a).norm();
+  }
+  const double side = 26 * mm;
+  EXPECT_NEAR(floor_area, side * side - 20 * mm * 20 * mm, 1e-12);
+  const double expected = side * side * 18 * mm - 20 * mm * 20 * mm * 15 * mm / 3;
+  EXPECT_NEAR(r.volume_m3, expected, 1e-3 * expected);
+}
+
+TEST(PositiveMold, ClosedWithVolumeModelPlusPlate) {
+  const Mesh model = test_dome();
+  MoldOptions o;
+  o.base_thickness_mm = 3.0;
+  o.margin_mm = 5.0;
+  const MoldResult r = make_positive_mold(model, o);
+  EXPECT_TRUE(edges_pair_up(r.mesh));
+  EXPECT_TRUE(is_closed_solid(r.mesh));
+  const Bounds b = bounds(model.V);
+  const double plate = (b.size().x() + 10 * mm) * (b.size().y() + 10 * mm) * 3 * mm;
+  const double expected = enclosed_volume(model) + plate;
+  EXPECT_NEAR(r.volume_m3, expected, 1e-3 * expected);
+  EXPECT_NEAR(bounds(r.mesh.V).min.z(), 0.0, 1e-12);
+  EXPECT_NEAR(bounds(r.mesh.V).max.z(), b.max.z() + 3 * mm, 1e-9);
+  EXPECT_TRUE(r.vents.empty());
+}
+
+TEST(PositiveMold, VentDrilledFromThePitFloorRemovesPiR2L) {
+  const double R = 15 * mm, H = 20 * mm, r = 6 * mm, d = 8 * mm;
+  const Mesh model = cup(R, H, r, d, 48);
+  MoldOptions o;
+  o.base_thickness_mm = 3.0;
+  const double plain = make_positive_mold(model, o).volume_m3;
+  o.vent_holes = true;
+  o.vent_diameter_mm = 1.5;
+  const MoldResult vented = make_positive_mold(model, o);
+  ASSERT_EQ(vented.vents.size(), 1u);
+  const VentHole& v = vented.vents[0];
+  EXPECT_NEAR(v.low_point.z(), H - d, 1e-6);
+  EXPECT_LT(v.low_point.head<2>().norm(), r - 1.5 * mm);  // inside the pit floor, clear of its wall
+  EXPECT_NEAR(v.pit_depth, d, 1e-6);
+  const double L = (H - d) + 3 * mm;
+  EXPECT_NEAR(v.length, L, 1e-6);
+  const double removed = std::numbers::pi * 0.75 * mm * 0.75 * mm * L;
+  EXPECT_NEAR(plain - vented.volume_m3, removed, 0.01 * removed);
+  EXPECT_TRUE(edges_pair_up(vented.mesh));
+}
+
+TEST(PositiveMold, NoVentsWithoutPits) {
+  MoldOptions o;
+  o.vent_holes = true;
+  EXPECT_TRUE(make_positive_mold(make_pyramid(20 * mm, 10 * mm), o).vents.empty());
+  // A pit shallower than the threshold gets none either.
+  o.vent_min_depth_mm = 3.0;
+  EXPECT_TRUE(make_positive_mold(cup(15 * mm, 20 * mm, 6 * mm, 2 * mm, 32), o).vents.empty());
+}
+
+TEST(MoldRepair, BoxWithAMissingFaceIsFilledOrRefused) {
+  Mesh open = make_box({0, 0, 0}, {10 * mm, 10 * mm, 10 * mm});
+  Mesh cut;
+  cut.V = open.V;
+  cut.F = open.F.bottomRows(10);  // drop the two floor triangles... keep the top: drop rows 0,1
+  cut.source_path = "open_box.stl";
+  // rows 0 and 1 are the floor: the hole is the base, 4 border edges.
+  const MoldResult r = make_negative_mold(cut, MoldOptions{});
+  ASSERT_FALSE(r.repairs.empty());
+  EXPECT_NE(r.repairs.back().find("filled 1 hole"), std::string::npos) << r.repairs.back();
+  const double expected = 16 * mm * 16 * mm * 13 * mm - 1000 * mm * mm * mm;
+  EXPECT_NEAR(r.volume_m3, expected, 1e-3 * expected);
+
+  MoldOptions strict;
+  strict.repair = false;
+  try {
+    make_negative_mold(cut, strict);
+    FAIL() << "an open model was accepted with repair off";
+  } catch (const Error& e) {
+    const std::string msg = e.what();
+    EXPECT_NE(msg.find("open_box.stl"), std::string::npos) << msg;
+    EXPECT_NE(msg.find("not closed"), std::string::npos) << msg;
+  }
+}
+
+TEST(MoldRepair, LargeHoleIsRefusedWithItsSize) {
+  // A dome without its base: a hole of 28 border edges, more than we allow to be filled here.
+  Mesh dome = test_dome();
+  Mesh open;
+  open.V = dome.V;
+  open.F = dome.F.bottomRows(dome.F.rows() - 28);
+  open.source_path = "shell.obj";
+  MoldOptions o;
+  o.max_hole_edges = 20;
+  try {
+    make_negative_mold(open, o);
+    FAIL() << "a large hole was filled";
+  } catch (const Error& e) {
+    const std::string msg = e.what();
+    EXPECT_NE(msg.find("shell.obj"), std::string::npos) << msg;
+    EXPECT_NE(msg.find("28 border edges"), std::string::npos) << msg;
+  }
+}
+
+TEST(MoldRepair, SelfIntersectingInputIsRepairedIntoTheUnionOrRefused) {
+  // Two overlapping boxes in one mesh: the surface crosses itself.
+  Mesh two = concatenate({make_box({0, 0, 0}, {10 * mm, 10 * mm, 10 * mm}),
+                          make_box({5 * mm, 5 * mm, 0}, {15 * mm, 15 * mm, 6 * mm})});
+  two.source_path = "two_boxes.obj";
+  const SolidDefects d = diagnose_solid(two);
+  EXPECT_TRUE(d.self_intersecting);
+  EXPECT_TRUE(d.closed);
+
+  MoldOptions strict;
+  strict.repair = false;
+  try {
+    make_positive_mold(two, strict);
+    FAIL() << "a self-intersecting model was accepted with repair off";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("intersects itself"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("two_boxes.obj"), std::string::npos) << e.what();
+  }
+
+  std::vector<std::string> repairs;
+  try {
+    const Mesh fixed = prepare_solid(two, "two_boxes.obj", SolidRepairOptions{}, repairs);
+    // Repaired: the union of the two boxes.
+    const double expected = 1000 * mm * mm * mm + 600 * mm * mm * mm - 25 * 6 * mm * mm * mm;
+    EXPECT_NEAR(enclosed_volume(fixed), expected, 1e-3 * expected);
+    EXPECT_TRUE(is_closed_solid(fixed));
+    ASSERT_FALSE(repairs.empty());
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("intersects itself"), std::string::npos) << e.what();
+  }
+}
+
+TEST(MoldInput, BadPlacementAndOptionsAreRefusedClearly) {
+  Mesh below = make_box({0, 0, -2 * mm}, {10 * mm, 10 * mm, 10 * mm});
+  below.source_path = "sunk.stl";
+  try {
+    make_negative_mold(below);
+    FAIL();
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("below the platform"), std::string::npos) << e.what();
+  }
+  // A sphere touches the platform in no face: no pour opening.
+  try {
+    make_negative_mold(make_uv_sphere({0, 0, 10 * mm}, 10 * mm, 8, 12));
+    FAIL();
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("flat"), std::string::npos) << e.what();
+  }
+  MoldOptions o;
+  o.wall_thickness_mm = 0;
+  try {
+    make_negative_mold(make_pyramid(10 * mm, 5 * mm), o);
+    FAIL();
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("--wall-mm"), std::string::npos) << e.what();
+  }
+  // Floating models are moved down and say so.
+  const MoldResult r = make_positive_mold(make_box({0, 0, 1 * mm}, {10 * mm, 10 * mm, 5 * mm}));
+  ASSERT_FALSE(r.warnings.empty());
+  EXPECT_NE(r.warnings.front().find("moved down"), std::string::npos);
+}
