@@ -6,9 +6,12 @@
 namespace tf::hal {
 namespace {
 
-constexpr std::string_view kDelta = "Delta VFD-EL user manual, Pr.09 communication, addresses 2000h/2100h";
+constexpr std::string_view kDelta = "Delta VFD-EL user manual, ch. 4 Pr.09 communication protocol, 2000h/2100h map";
+// The command-word and status-word bit values: the 2101h bit layout was read in Delta's
+// VFD-ED manual (its 2119h table); that VFD-EL uses the same layout and the 2000h command
+// bits are from memory of the map, not re-read from the VFD-EL text.
 constexpr std::string_view kDeltaVerify =
-    "Delta VFD-EL user manual, Pr.09 communication (from memory of the map, not re-read): verify on the drive";
+    "Delta VFD-EL/ED manuals, Pr.09 communication; bit values not re-read for the VFD-EL: verify on the drive";
 using RT = RegisterTable;
 using RA = RegisterAccess;
 
@@ -22,7 +25,7 @@ PlatformDriveProfile make_delta() {
   p.fault_code = {"fault_code", RT::kHoldingRegister, 0x2100, 1.0, false, "", RA::kRead, kDelta, false, true};
   p.status_word = {"status_word", RT::kHoldingRegister, 0x2101, 1.0, false, "", RA::kRead, kDelta, false, true};
   p.output_frequency = {"output_frequency", RT::kHoldingRegister, 0x2103, 0.01, false, "Hz", RA::kRead, kDelta, false, true};
-  p.output_current = {"output_current", RT::kHoldingRegister, 0x2104, 0.1, false, "A", RA::kRead, kDeltaVerify, true, true};
+  p.output_current = {"output_current", RT::kHoldingRegister, 0x2104, 0.1, false, "A", RA::kRead, kDelta, false, true};  // "AXX.X"
   // 2000h bits 1–0: 01 stop, 10 run; bits 5–4: 01 forward, 10 reverse. 2002h bit 1: reset.
   p.cmd_stop = 0x0001;
   p.cmd_run_forward = 0x0012;

@@ -4,7 +4,11 @@
 // SAME rows, so driver and mock can never disagree about a register.
 #include <cstdint>
 #include <optional>
+#include <string>
 #include <string_view>
+#include <vector>
+
+#include <nlohmann/json_fwd.hpp>
 
 #include "tf/hal/result.hpp"
 
@@ -37,5 +41,13 @@ struct RegisterSpec {
 double decode(const RegisterSpec& spec, std::uint16_t raw);
 // Rounds to the nearest count; kInvalidArgument (naming the spec) when out of the 16-bit range.
 Result<std::uint16_t> encode(const RegisterSpec& spec, double value);
+
+// Renderings of profile tables (docs/hardware.md embeds the markdown; a test checks that the
+// document still matches the code).
+// | item | table | address | scale | unit | access | verify | source |
+std::string register_rows_markdown(const std::vector<const RegisterSpec*>& rows);
+// [{"name":..,"table":..,"address":..,"address_hex":"0x2000","scale":..,"signed":..,"unit":..,
+//   "access":..,"verify":..,"source":..}, ...] (rows with present == false left out)
+nlohmann::json register_rows_json(const std::vector<const RegisterSpec*>& rows);
 
 }  // namespace tf::hal
