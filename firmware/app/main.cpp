@@ -1,15 +1,159 @@
-// thermoform-fw: the thermoformer controller. Its issue has not landed yet: it answers --help
-// and --version and refuses to run rather than pretend to control a machine.
+// thermoform-fw: the thermoformer controller. Reads the machine config (io + firmware
+// sections), ticks the control core at 100 Hz, polls the field devices and serves the host
+// over Modbus TCP or RTU. --hil runs it against the simulated machine in the same process.
+#include <csignal>
+#include <fstream>
 #include <iostream>
+#include <thread>
 
 #include <CLI/CLI.hpp>
+#include <nlohmann/json.hpp>
 
+#include "fw_app.hpp"
+#include "tf/fw/controller_runtime.hpp"
+#include "tf/fw/machine_io_hal.hpp"
+#include "tf/fw/recipe_json.hpp"
+#include "tf/fw/register_codec.hpp"
+#include "tf/hal/controller_register_map.hpp"
+#include "tf/hal/serial_ports.hpp"
 #include "tf/version.hpp"
 
+namespace tf::fw::app {
+
+volatile bool g_stop = false;
+
+std::unique_ptr<ControllerModbusServer> start_server(const Options& o, HostMailbox& mb, const FirmwareConfig& cfg) {
+  if (!o.modbus_tcp.empty()) {
+    const auto colon = o.modbus_tcp.rfind(':');
+    int port = -1;
+    if (colon != std::string::npos) {
+      try {
+        port = std::stoi(o.modbus_tcp.substr(colon + 1));
+      } catch (...) {
+        port = -1;
+      }
+    }
+    if (colon == std::string::npos || port < 0 || port > 65535)
+      throw FwError("--modbus-tcp " + o.modbus_tcp + ": expected HOST:PORT, e.g. 127.0.0.1:1502");
+    auto s = ControllerModbusServer::start_tcp(mb, cfg, o.modbus_tcp.substr(0, colon), port, o.server);
+    std::cerr << "thermoform-fw: serving Modbus TCP on " << o.modbus_tcp.substr(0, colon) << ":" << s->port() << "\n";
+    return s;
+  }
+  if (!o.modbus_rtu.empty()) {
+    auto s = ControllerModbusServer::start_rtu(mb, cfg, o.modbus_rtu, o.server);
+    std::cerr << "thermoform-fw: serving Modbus RTU on " << o.modbus_rtu << " as unit " << o.server.unit_id << "\n";
+    return s;
+  }
+  return nullptr;
+}
+
+namespace {
+
+void on_signal(int) { g_stop = true; }
+
+nlohmann::json read_json_file(const std::string& path) {
+  std::ifstream f(path);
+  if (!f) throw FwError(path + ": cannot open the file (check the path)");
+  try {
+    return nlohmann::json::parse(f);
+  } catch (const nlohmann::json::exception& e) {
+    throw FwError(path + ": not valid JSON: " + e.what());
+  }
+}
+
+int run_machine(const Options& o, const nlohmann::json& file) {
+  if (!file.contains("io")) throw FwError(o.config_file + ": no \"io\" section (see docs/hardware.md)");
+  auto io = hal::parse_io_config(file.at("io"));
+  if (!io) throw FwError(o.config_file + ": " + io.error().message);
+  FirmwareConfig cfg = parse_firmware_config(file.value("firmware", nlohmann::json::object()), o.config_file);
+  apply_io_equipment(cfg, *io, o.config_file);
+  Recipe recipe;
+  if (!o.recipe_file.empty()) recipe = recipe_from_json(read_json_file(o.recipe_file), recipe, o.recipe_file);
+  hal::SteadyClock clock;
+  HalMachineIo mio(*io, cfg, clock);
+  HostMailbox mb(recipe);
+  ControllerRuntime rt(cfg, mio, mb, clock);
+  auto server = start_server(o, mb, cfg);
+  mio.poll();  // first values before the first tick
+  mio.start_polling();
+  rt.start();
+  const auto t0 = std::chrono::steady_clock::now();
+  while (!g_stop) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    if (o.duration_s > 0 && std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() > o.duration_s) break;
+  }
+  rt.stop();
+  if (server) server->stop();
+  mio.stop_polling();
+  mio.write_safe_outputs();
+  return 0;
+}
+
+}  // namespace
+}  // namespace tf::fw::app
+
 int main(int argc, char** argv) {
-  CLI::App app{"thermoform-fw: controller firmware for a retrofitted vacuum former. Not implemented in this version."};
-  app.set_version_flag("--version", std::string("thermoform-fw ") + tf::kVersion);
-  CLI11_PARSE(app, argc, argv);
-  std::cerr << "thermoform-fw: the controller is not part of this version yet\n";
-  return 2;
+  using namespace tf::fw;
+  using namespace tf::fw::app;
+  CLI::App cli{"thermoform-fw: controller firmware for a retrofitted vacuum former.\n"
+               "Ticks the control core at 100 Hz (state machine, interlocks, staggered heater zones), polls the\n"
+               "field devices named in the machine config and serves the host over Modbus (docs/firmware.md,\n"
+               "docs/register-map.md)."};
+  Options o;
+  bool print_map = false, print_md = false, list_ports = false;
+  cli.add_option("--config", o.config_file, "Machine config JSON (\"io\" and \"firmware\" sections)");
+  cli.add_option("--modbus-tcp", o.modbus_tcp, "Serve the host over Modbus TCP on HOST:PORT (port 0: any free port)");
+  cli.add_option("--modbus-rtu", o.modbus_rtu, "Serve the host over Modbus RTU on this serial device");
+  cli.add_option("--rtu-baud", o.server.rtu_baud, "RTU baud rate")->capture_default_str();
+  cli.add_option("--rtu-parity", o.server.rtu_parity, "RTU parity: N, E or O")->capture_default_str();
+  cli.add_option("--rtu-stop-bits", o.server.rtu_stop_bits, "RTU stop bits")->capture_default_str();
+  cli.add_option("--unit-id", o.server.unit_id, "RTU unit id of the controller")->capture_default_str()->check(CLI::Range(1, 247));
+  cli.add_flag("--hil", o.hil, "Run against the simulated machine in this process (field devices over loopback Modbus)");
+  cli.add_option("--hil-speed", o.hil_speed, "--hil: simulated seconds per wall second")->capture_default_str()->check(CLI::Range(0.1, 50.0));
+  cli.add_flag("--hil-no-sheet", o.hil_no_sheet, "--hil: start without a clamped sheet");
+  cli.add_flag("--demo-cycle", o.demo_cycle, "With --hil: run one complete cycle as fast as possible, print its phases, exit 0 if Done");
+  cli.add_option("--recipe", o.recipe_file, "Recipe JSON staged at start (fields: docs/firmware.md)");
+  cli.add_option("--duration-s", o.duration_s, "Exit after this many seconds (0: run until SIGINT/SIGTERM)");
+  cli.add_flag("--print-register-map", print_map, "Print the host register map as JSON and exit");
+  cli.add_flag("--print-register-map-markdown", print_md, "Print docs/register-map.md and exit");
+  cli.add_flag("--list-serial-ports", list_ports, "List serial ports with their USB identities (JSON) and exit");
+  cli.set_version_flag("--version", std::string("thermoform-fw ") + tf::kVersion);
+  CLI11_PARSE(cli, argc, argv);
+
+  try {
+    if (print_map) {
+      std::cout << tf::hal::controller_register_map_json();
+      return 0;
+    }
+    if (print_md) {
+      std::cout << register_map_markdown();
+      return 0;
+    }
+    if (list_ports) {
+      auto ports = tf::hal::list_serial_ports();
+      if (!ports) throw FwError("--list-serial-ports: " + ports.error().message);
+      std::cout << tf::hal::serial_ports_to_json(*ports).dump(2) << "\n";
+      return 0;
+    }
+    if (!o.modbus_tcp.empty() && !o.modbus_rtu.empty()) throw FwError("give --modbus-tcp or --modbus-rtu, not both");
+    std::signal(SIGINT, on_signal);
+    std::signal(SIGTERM, on_signal);
+    nlohmann::json file = nlohmann::json::object();
+    if (!o.config_file.empty()) {
+      std::ifstream f(o.config_file);
+      if (!f) throw FwError(o.config_file + ": cannot open the config file (check the path)");
+      try {
+        file = nlohmann::json::parse(f);
+      } catch (const nlohmann::json::exception& e) {
+        throw FwError(o.config_file + ": not valid JSON: " + e.what());
+      }
+    }
+    if (o.demo_cycle && !o.hil) throw FwError("--demo-cycle needs --hil (it runs the simulated machine)");
+    if (o.hil) return o.demo_cycle ? run_demo_cycle(o, file) : run_hil(o, file);
+    if (o.config_file.empty()) throw FwError("give --config FILE (a machine config) or --hil; see --help");
+    return run_machine(o, file);
+  } catch (const std::exception& e) {
+    std::cerr << "thermoform-fw: " << e.what() << "\n";
+    return 1;
+  }
 }

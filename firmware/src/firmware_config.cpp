@@ -86,7 +86,10 @@ FirmwareConfig parse_firmware_config(const nlohmann::json& section, const std::s
       cfg.*(f->number) = v * f->file_to_si;
     }
   }
-  if (!section.contains("zones")) fail(where, "zones", "missing: list the heater zones, e.g. [{\"power_w\": 1000}]");
+  if (!section.contains("zones")) {
+    cfg.zone_count = 0;  // taken from the io section's heater_zones (apply_io_equipment)
+    return cfg;
+  }
   const auto& zones = section.at("zones");
   if (!zones.is_array() || zones.empty() || zones.size() > static_cast<std::size_t>(kMaxZones))
     fail(where, "zones", "must be a list of 1.." + std::to_string(kMaxZones) + " zones");

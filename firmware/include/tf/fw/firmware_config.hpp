@@ -73,7 +73,8 @@ struct FirmwareConfig {
 };
 
 // Parses and validates the "firmware" section; `where` names the file for error messages.
-// Unknown fields and bad values throw FwError naming the field.
+// Unknown fields and bad values throw FwError naming the field. Without "zones" the result
+// has zone_count 0: the zones then come from the io section (apply_io_equipment).
 FirmwareConfig parse_firmware_config(const nlohmann::json& section, const std::string& where);
 // Checks a config built in code; throws FwError naming the field.
 void validate_firmware_config(const FirmwareConfig& cfg, const std::string& where);
