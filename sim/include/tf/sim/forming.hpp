@@ -16,6 +16,13 @@ namespace tf::sim {
 struct SimulationOptions {
   int target_triangles = 10000;  // sheet resolution
   double max_wall_time_s = 0;    // 0: no limit
+  // Solver controls (defaults are what the docs' convergence study used). Largest step per
+  // phase (s); the raise's is also limited to max_raise_step_m of mold travel per step.
+  double max_step_relaxation_s = 0.05;
+  double max_step_vacuum_s = 2e-3;
+  double max_raise_step_m = 1e-3;
+  double newton_tolerance_m = 1e-6;  // largest vertex move of a converged Newton iteration
+  bool use_cholmod = false;          // CHOLMOD supernodal LLT instead of Eigen's SimplicialLDLT
 };
 
 struct PhaseReport {
@@ -24,6 +31,19 @@ struct PhaseReport {
   int steps = 0;
   int newton_iterations = 0;
   double wall_time_s = 0;
+};
+
+// Where the wall time went (seconds, whole run): solver assembly, factorisations and solves,
+// line-search evaluations, contact queries, post-step updates (plasticity, thickness).
+struct FormingTimings {
+  double assembly_s = 0;
+  double factorization_s = 0;
+  double line_search_s = 0;
+  double contact_s = 0;
+  double update_s = 0;
+  int factorizations = 0;
+  int symbolic_analyses = 0;
+  int rejected_steps = 0;
 };
 
 struct FormingResult {
@@ -37,6 +57,12 @@ struct FormingResult {
   std::string termination;        // why the simulation stopped ("all free vertices glued", ...)
   bool completed = false;         // false: stopped early (see termination), result is partial
   std::vector<std::string> warnings;
+  FormingTimings timings;
+  // The placement: MOLD file coordinates = simulation frame - mold_to_sim (metres); the
+  // simulation frame has the lowered platform top at z = 0 and the clamp plane at
+  // z = chamber_depth. At the end the mold sits raised by final_mold_lift_m.
+  Eigen::Vector3d mold_to_sim{0, 0, 0};
+  double final_mold_lift_m = 0;
 };
 
 }  // namespace tf::sim
