@@ -1,0 +1,358 @@
+// The inversion against deformations whose inverse is known in closed form, so that every
+// expected value comes from the formula, not from the code under test:
+// - a flat plate under a flat sheet: the print is the plate's texture at physical scale;
+// - a sheet draped over a spherical cap with a radial stretch r = g(rho) of the flat radius
+//   rho, offset by half a sheet thickness along the model normal: a model point at horizontal
+//   radius r lies at flat radius g^-1(r) on the printed sheet. The print, mapped forward by
+//   that formula and sampled at model points, must show the model's checker colours, and the
+//   checker corners must sit within 0.5 mm of the model's;
+// - bad input: no texture, a texture that did not load, a model the sheet does not reach.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <random>
+
+#include "tf/sim/error.hpp"
+#include "tf/sim/invert.hpp"
+#include "tf/sim/render.hpp"
+
+using namespace tf::sim;
+
+namespace {
+
+constexpr double kSheetW = 240, kSheetL = 260;  // mm
+
+// A regular flat sheet grid (mm) with the formed position given by `deform` (mm in, mm out).
+template <class Deform>
+SheetCorrespondence sheet_grid(double step_mm, Deform deform) {
+  const int nx = static_cast<int>(std::lround(kSheetW / step_mm)), ny = static_cast<int>(std::lround(kSheetL / step_mm));
+  SheetCorrespondence s;
+  s.flat_mm.resize((nx + 1) * (ny + 1), 2);
+  s.formed_m.resize((nx + 1) * (ny + 1), 3);
+  for (int j = 0; j <= ny; ++j)
+    for (int i = 0; i <= nx; ++i) {
+      const int v = j * (nx + 1) + i;
+      const Eigen::Vector2d p(-kSheetW / 2 + i * kSheetW / nx, -kSheetL / 2 + j * kSheetL / ny);
+      s.flat_mm.row(v) = p.transpose();
+      s.formed_m.row(v) = 1e-3 * deform(p).transpose();
+    }
+  s.F.resize(2 * nx * ny, 3);
+  int f = 0;
+  for (int j = 0; j < ny; ++j)
+    for (int i = 0; i < nx; ++i) {
+      const int a = j * (nx + 1) + i, b = a + 1, c = a + nx + 1, d = c + 1;
+      s.F.row(f++) << a, b, d;  // CCW seen from +z
+      s.F.row(f++) << a, d, c;
+    }
+  return s;
+}
+
+Material material(std::string name, Eigen::Vector3d rgb, int texture, std::string path) {
+  Material m;
+  m.name = std::move(name);
+  m.diffuse_rgb = rgb;
+  m.texture = texture;
+  m.texture_path = std::move(path);
+  return m;
+}
+
+// A height field model z(x, y) over [-half, half]^2 (mm), UV u = (x + half) / (2 half),
+// v = (y + half) / (2 half), one textured material.
+template <class Height>
+Mesh height_field(double half, int n, Height z, const Image& tex) {
+  Mesh m;
+  m.V.resize((n + 1) * (n + 1), 3);
+  m.UV.resize((n + 1) * (n + 1), 2);
+  for (int j = 0; j <= n; ++j)
+    for (int i = 0; i <= n; ++i) {
+      const double x = -half + 2 * half * i / n, y = -half + 2 * half * j / n;
+      m.V.row(j * (n + 1) + i) << 1e-3 * x, 1e-3 * y, 1e-3 * z(x, y);
+      m.UV.row(j * (n + 1) + i) << (x + half) / (2 * half), (y + half) / (2 * half);
+    }
+  m.F.resize(2 * n * n, 3);
+  int f = 0;
+  for (int j = 0; j < n; ++j)
+    for (int i = 0; i < n; ++i) {
+      const int a = j * (n + 1) + i, b = a + 1, c = a + n + 1, d = c + 1;
+      m.F.row(f++) << a, b, d;
+      m.F.row(f++) << a, d, c;
+    }
+  m.FUV = m.F;
+  m.textures = {tex};
+  m.materials = {material("checker", {1, 1, 1}, 0, "checker.png")};
+  m.face_material = Eigen::VectorXi::Zero(m.F.rows());
+  m.source_path = "test-model.obj";
+  return m;
+}
+
+Image checker(int px, int cells) {
+  Image im;
+  im.width = im.height = px;
+  im.rgb.resize(static_cast<size_t>(px) * px * 3);
+  for (int y = 0; y < px; ++y)
+    for (int x = 0; x < px; ++x) {
+      const bool white = ((x * cells / px) + (y * cells / px)) % 2 == 0;
+      for (int k = 0; k < 3; ++k) im.rgb[(static_cast<size_t>(y) * px + x) * 3 + k] = white ? 255 : 0;
+    }
+  return im;
+}
+
+const std::uint8_t* pixel(const PrintImage& p, int col, int row) {
+  return &p.image.rgb[(static_cast<size_t>(row) * p.image.width + col) * 3];
+}
+
+// The spherical cap: sphere radius R centred at z = -C, cut at z = 0 (cap radius sqrt(R^2 - C^2)).
+constexpr double kR = 50, kC = 30, kHalf = 60;  // cap radius 40 mm, 20 mm high
+double cap_z(double x, double y) {
+  const double r2 = x * x + y * y;
+  return r2 < kR * kR - kC * kC ? std::sqrt(kR * kR - r2) - kC : 0.0;
+}
+Eigen::Vector3d cap_normal(double x, double y) {
+  const double r2 = x * x + y * y;
+  if (r2 >= kR * kR - kC * kC) return {0, 0, 1};
+  return Eigen::Vector3d(x, y, std::sqrt(kR * kR - r2)).normalized();
+}
+// Radial stretch of the flat sheet onto the model, and its inverse.
+constexpr double kL = 130;
+double g(double rho) { return rho * (0.7 + 0.3 * rho / kL); }
+double g_inv(double r) { return (-0.7 + std::sqrt(0.49 + 1.2 * r / kL)) / (0.6 / kL); }
+constexpr double kHalfThickness = 0.5;  // the sheet's mid-surface sits this far above the model
+
+Eigen::Vector3d draped(const Eigen::Vector2d& flat) {
+  const double rho = flat.norm();
+  const Eigen::Vector2d xy = rho > 0 ? Eigen::Vector2d(flat * g(rho) / rho) : Eigen::Vector2d(0, 0);
+  const double z = (std::abs(xy.x()) <= kHalf && std::abs(xy.y()) <= kHalf) ? cap_z(xy.x(), xy.y()) : 0.0;
+  const Eigen::Vector3d n = cap_normal(xy.x(), xy.y());
+  return Eigen::Vector3d(xy.x(), xy.y(), z) + kHalfThickness * n;
+}
+// Where a model point (x, y on the cap) lies on the flat sheet, by the closed-form inverse.
+Eigen::Vector2d flat_of_model(double x, double y) {
+  const double r = std::hypot(x, y);
+  if (r == 0) return {0, 0};
+  return Eigen::Vector2d(x, y) * g_inv(r) / r;
+}
+
+struct DomeFixture : ::testing::Test {
+  static void SetUpTestSuite() {
+    tex = new Image(checker(512, 8));  // 8 cells over 120 mm: 15 mm squares
+    model = new Mesh(height_field(kHalf, 160, cap_z, *tex));
+    sheet = new SheetCorrespondence(sheet_grid(2.0, draped));
+    InversionOptions o;
+    o.dpi = 200;
+    print = new PrintImage(invert_to_print(*sheet, *model, kSheetW, kSheetL, o));
+  }
+  static void TearDownTestSuite() {
+    delete print;
+    delete sheet;
+    delete model;
+    delete tex;
+  }
+  // Checker colour the model has at (x, y): 1 white, 0 black.
+  static int model_white(double x, double y) {
+    const int cx = static_cast<int>(std::floor((x + kHalf) / 15.0)), cy = static_cast<int>(std::floor((y + kHalf) / 15.0));
+    // Texture row 0 is v = 1 (the +y edge): cell row from the top is 7 - cy.
+    return ((cx + (7 - cy)) % 2 == 0) ? 1 : 0;
+  }
+  static int print_white_at_flat(const Eigen::Vector2d& flat) {
+    const Eigen::Vector2d pc = print->geometry.pixel_of_mm(flat);
+    const int col = static_cast<int>(std::floor(pc.x())), row = static_cast<int>(std::floor(pc.y()));
+    return pixel(*print, col, row)[0] >= 128 ? 1 : 0;
+  }
+  static inline Image* tex = nullptr;
+  static inline Mesh* model = nullptr;
+  static inline SheetCorrespondence* sheet = nullptr;
+  static inline PrintImage* print = nullptr;
+};
+
+}  // namespace
+
+TEST(Invert, FlatPlateGivesItsTextureAtPhysicalScale) {
+  // A 100 x 60 mm plate 3 mm high, a texture of 50 x 30 distinct texels, a flat sheet on it.
+  Image tex;
+  tex.width = 50;
+  tex.height = 30;
+  tex.rgb.resize(50 * 30 * 3);
+  std::mt19937 rng(7);
+  for (auto& c : tex.rgb) c = static_cast<std::uint8_t>(rng() % 256);
+  Mesh plate;
+  plate.V.resize(4, 3);
+  plate.V << -0.05, -0.03, 0.003, 0.05, -0.03, 0.003, 0.05, 0.03, 0.003, -0.05, 0.03, 0.003;
+  plate.F.resize(2, 3);
+  plate.F << 0, 1, 2, 0, 2, 3;
+  plate.UV.resize(4, 2);
+  plate.UV << 0, 0, 1, 0, 1, 1, 0, 1;
+  plate.FUV = plate.F;
+  plate.textures = {tex};
+  plate.materials = {material("plate", {1, 1, 1}, 0, "plate.png")};
+  plate.face_material = Eigen::VectorXi::Zero(2);
+  const auto sheet = sheet_grid(5.0, [](const Eigen::Vector2d& p) { return Eigen::Vector3d(p.x(), p.y(), 3.5); });
+  InversionOptions o;
+  o.dpi = 150;
+  o.background_rgb = {0, 1, 0};
+  const PrintImage print = invert_to_print(sheet, plate, kSheetW, kSheetL, o);
+  const PrintGeometry& g = print.geometry;
+  EXPECT_EQ(g.width_px, std::lround(240 / 25.4 * 150));
+  EXPECT_EQ(g.height_px, std::lround(260 / 25.4 * 150));
+  int worst = 0, covered_cols_mid_row = 0;
+  for (int row = 0; row < g.height_px; ++row)
+    for (int col = 0; col < g.width_px; ++col) {
+      const Eigen::Vector2d p = g.pixel_centre_mm(col, row);
+      const bool inside = std::abs(p.x()) < 50 && std::abs(p.y()) < 30;
+      const bool well_inside = std::abs(p.x()) < 49.8 && std::abs(p.y()) < 29.8;
+      const std::uint8_t* c = pixel(print, col, row);
+      if (row == g.height_px / 2) covered_cols_mid_row += print.covered[row * g.width_px + col];
+      if (well_inside) {
+        const Eigen::Vector3d want = sample_texture(tex, (p.x() + 50) / 100, (p.y() + 30) / 60);
+        for (int k = 0; k < 3; ++k) worst = std::max(worst, std::abs(c[k] - static_cast<int>(std::lround(want(k) * 255))));
+      } else if (!inside) {
+        ASSERT_EQ(c[0], 0);
+        ASSERT_EQ(c[1], 255) << "background outside the plate at " << p.transpose();
+      }
+    }
+  EXPECT_LE(worst, 1);
+  // 100 mm at 150 DPI = 590.55 pixels.
+  EXPECT_NEAR(covered_cols_mid_row, 100 / 25.4 * 150, 1.0);
+  EXPECT_EQ(print.report.unreached_faces, 0);
+  EXPECT_TRUE(print.report.textured);
+}
+
+TEST_F(DomeFixture, RoundTripColoursMatchTheModel) {
+  std::mt19937 rng(1);
+  std::uniform_real_distribution<double> u(-kHalf + 1, kHalf - 1);
+  int match = 0, n = 4000;
+  for (int i = 0; i < n; ++i) {
+    const double x = u(rng), y = u(rng);
+    match += print_white_at_flat(flat_of_model(x, y)) == model_white(x, y);
+  }
+  EXPECT_GE(match, 0.95 * n) << match << " of " << n << " samples match";
+}
+
+TEST_F(DomeFixture, CheckerCornersLandWithinHalfAMillimetre) {
+  // At every interior checker corner, model points 0.5 mm away (in 3D, along the surface's
+  // diagonals) must show their own cell's colour: a corner displaced by more than that in
+  // the print would flip at least one of them.
+  int bad = 0, tested = 0;
+  for (int i = 1; i < 8; ++i)
+    for (int j = 1; j < 8; ++j) {
+      const double xc = -kHalf + 15 * i, yc = -kHalf + 15 * j;
+      for (int sx : {-1, 1})
+        for (int sy : {-1, 1}) {
+          // Step d horizontally so the 3D distance along the surface is 0.5 mm.
+          const Eigen::Vector3d n = cap_normal(xc, yc);
+          const Eigen::Vector3d t(sx, sy, -(sx * n.x() + sy * n.y()) / n.z());  // tangent over the diagonal
+          const double d = 0.5 / t.norm();
+          const double x = xc + sx * d, y = yc + sy * d;
+          ++tested;
+          if (print_white_at_flat(flat_of_model(x, y)) != model_white(x, y)) ++bad;
+        }
+    }
+  EXPECT_EQ(tested, 196);
+  EXPECT_EQ(bad, 0);
+}
+
+TEST_F(DomeFixture, SheetLocatorInvertsTheDrapeFormula) {
+  const SheetLocator loc(*sheet, 2.0);
+  std::mt19937 rng(3);
+  std::uniform_real_distribution<double> u(-kHalf + 2, kHalf - 2);
+  double worst = 0;
+  // Away from the cap's rim: at that convex kink the sheet, offset by half its thickness along
+  // two different normals, is ambiguous by about that half thickness (0.5 mm), by construction.
+  for (int i = 0; i < 500; ++i) {
+    const double x = u(rng), y = u(rng);
+    if (std::abs(std::hypot(x, y) - std::sqrt(kR * kR - kC * kC)) < 2.0) continue;
+    Eigen::Vector2d flat;
+    ASSERT_TRUE(loc.flat_point(1e-3 * Eigen::Vector3d(x, y, cap_z(x, y)), cap_normal(x, y), flat));
+    worst = std::max(worst, (flat - flat_of_model(x, y)).norm());
+  }
+  EXPECT_LT(worst, 0.1) << "mm";
+}
+
+TEST_F(DomeFixture, EveryTopFaceIsReachedAndPixelsCoverTheModel) {
+  EXPECT_EQ(print->report.unreached_faces, 0);
+  // The model's footprint [-60,60]^2 maps radially to a flat region that contains the disc of
+  // radius g^-1(60) and lies inside the disc of radius g^-1(60 sqrt 2).
+  EXPECT_GT(print->report.covered_print_area_mm2, M_PI * std::pow(g_inv(kHalf), 2));
+  EXPECT_LT(print->report.covered_print_area_mm2, M_PI * std::pow(g_inv(kHalf * std::sqrt(2.0)), 2));
+}
+
+TEST(Invert, UndersideIsReportedWithItsArea) {
+  const Image tex = checker(64, 4);
+  Mesh m = height_field(40, 40, [](double, double) { return 5.0; }, tex);
+  // Add a downward-facing 30 x 20 mm quad under the plate (the underside the sheet never reaches).
+  const Eigen::Index v0 = m.V.rows(), f0 = m.F.rows();
+  m.V.conservativeResize(v0 + 4, 3);
+  m.V.bottomRows(4) << -0.015, -0.01, 0.0, 0.015, -0.01, 0.0, 0.015, 0.01, 0.0, -0.015, 0.01, 0.0;
+  m.F.conservativeResize(f0 + 2, 3);
+  m.F.bottomRows(2) << v0, v0 + 2, v0 + 1, v0, v0 + 3, v0 + 2;  // CW from above: normal -z
+  m.FUV.conservativeResize(f0 + 2, 3);
+  m.FUV.bottomRows(2) << 0, 0, 0, 0, 0, 0;
+  m.face_material = Eigen::VectorXi::Zero(m.F.rows());
+  const auto sheet = sheet_grid(4.0, [](const Eigen::Vector2d& p) { return Eigen::Vector3d(p.x(), p.y(), 5.5); });
+  InversionOptions o;
+  o.dpi = 50;
+  const PrintImage p = invert_to_print(sheet, m, kSheetW, kSheetL, o);
+  EXPECT_EQ(p.report.unreached_faces, 2);
+  EXPECT_NEAR(p.report.unreached_area_mm2, 600.0, 1e-6);
+  EXPECT_NEAR(p.report.model_area_mm2, 80 * 80 + 600.0, 1e-6);
+  ASSERT_FALSE(p.report.warnings.empty());
+  EXPECT_NE(p.report.warnings.back().find("2 of"), std::string::npos) << p.report.warnings.back();
+}
+
+TEST(Invert, UntexturedModelPrintsMaterialColoursAndWarns) {
+  Mesh m = height_field(40, 8, [](double, double) { return 2.0; }, Image{});
+  m.textures.clear();
+  m.materials = {material("red", {1, 0, 0}, -1, "")};
+  const auto sheet = sheet_grid(4.0, [](const Eigen::Vector2d& p) { return Eigen::Vector3d(p.x(), p.y(), 2.5); });
+  InversionOptions o;
+  o.dpi = 50;
+  const PrintImage p = invert_to_print(sheet, m, kSheetW, kSheetL, o);
+  EXPECT_FALSE(p.report.textured);
+  ASSERT_FALSE(p.report.warnings.empty());
+  EXPECT_NE(p.report.warnings.front().find("no texture"), std::string::npos);
+  const Eigen::Vector2d c = p.geometry.pixel_of_mm({0, 0});
+  const std::uint8_t* px = pixel(p, static_cast<int>(c.x()), static_cast<int>(c.y()));
+  EXPECT_EQ(px[0], 255);
+  EXPECT_EQ(px[1], 0);
+}
+
+TEST(Invert, TextureThatDidNotLoadIsAnError) {
+  Mesh m = height_field(40, 8, [](double, double) { return 2.0; }, Image{});
+  m.textures.clear();
+  m.materials = {material("skin", {1, 1, 1}, -1, "textures/skin.png")};
+  m.materials[0].texture_error = "cannot read textures/skin.png";
+  const auto sheet = sheet_grid(4.0, [](const Eigen::Vector2d& p) { return Eigen::Vector3d(p.x(), p.y(), 2.5); });
+  try {
+    invert_to_print(sheet, m, kSheetW, kSheetL, InversionOptions{});
+    FAIL() << "no error";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("textures/skin.png"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("test-model.obj"), std::string::npos) << e.what();
+  }
+}
+
+TEST(Invert, ModelTheSheetCannotReachIsAnError) {
+  const Image tex = checker(64, 4);
+  const Mesh m = height_field(40, 8, [](double, double) { return 60.0; }, tex);  // 60 mm above the sheet
+  const auto sheet = sheet_grid(4.0, [](const Eigen::Vector2d& p) { return Eigen::Vector3d(p.x(), p.y(), 0.5); });
+  InversionOptions o;
+  o.dpi = 50;
+  try {
+    invert_to_print(sheet, m, kSheetW, kSheetL, o);
+    FAIL() << "no error";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("cannot reach"), std::string::npos) << e.what();
+  }
+}
+
+TEST(Invert, InconsistentSheetIsAnError) {
+  const Image tex = checker(64, 4);
+  const Mesh m = height_field(40, 8, [](double, double) { return 2.0; }, tex);
+  auto sheet = sheet_grid(4.0, [](const Eigen::Vector2d& p) { return Eigen::Vector3d(p.x(), p.y(), 2.5); });
+  sheet.flat_mm.conservativeResize(sheet.flat_mm.rows() - 1, 2);
+  EXPECT_THROW(invert_to_print(sheet, m, kSheetW, kSheetL, InversionOptions{}), Error);
+  InversionOptions bad;
+  bad.dpi = 0;
+  EXPECT_THROW(invert_to_print(sheet_grid(4.0, [](const Eigen::Vector2d& p) { return Eigen::Vector3d(p.x(), p.y(), 2.5); }),
+                               m, kSheetW, kSheetL, bad),
+               Error);
+}
