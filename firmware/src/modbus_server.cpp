@@ -52,9 +52,18 @@ bool handle_modbus_request(void* vctx, const std::uint8_t* req, int len, HostMai
 
   switch (fc) {
     case MODBUS_FC_READ_HOLDING_REGISTERS:
-    case MODBUS_FC_READ_INPUT_REGISTERS:
+    case MODBUS_FC_READ_INPUT_REGISTERS: {
+      // Checked here: libmodbus's own check sleeps a response timeout before its exception.
+      if (pdu_len < 4) return reply_exception(ctx, req, MODBUS_EXCEPTION_ILLEGAL_DATA_VALUE, stats);
+      const std::uint16_t addr = be16(pdu), count = be16(pdu + 2);
+      const std::uint16_t size = fc == MODBUS_FC_READ_HOLDING_REGISTERS ? nh : ni;
+      if (count < 1 || count > MODBUS_MAX_READ_REGISTERS)
+        return reply_exception(ctx, req, MODBUS_EXCEPTION_ILLEGAL_DATA_VALUE, stats);
+      if (static_cast<int>(addr) + count > size) return reply_exception(ctx, req, MODBUS_EXCEPTION_ILLEGAL_DATA_ADDRESS, stats);
+      break;
+    }
     case MODBUS_FC_REPORT_SLAVE_ID:
-      break;  // libmodbus checks count and range against the mapping below
+      break;
     case MODBUS_FC_WRITE_SINGLE_REGISTER: {
       if (pdu_len < 4) return reply_exception(ctx, req, MODBUS_EXCEPTION_ILLEGAL_DATA_VALUE, stats);
       const std::uint16_t addr = be16(pdu), raw = be16(pdu + 2);
@@ -121,15 +130,7 @@ bool handle_modbus_request(void* vctx, const std::uint8_t* req, int len, HostMai
   encode_input_registers(snap.out, snap.in, cfg.zone_count, std::span<std::uint16_t>(map->tab_input_registers, ni));
   const int rc = modbus_reply(ctx, req, len, map);
   modbus_mapping_free(map);
-  // libmodbus answered a bad count/range with an exception itself: count it.
-  if (rc > 0 && (fc == MODBUS_FC_READ_HOLDING_REGISTERS || fc == MODBUS_FC_READ_INPUT_REGISTERS) && pdu_len >= 4) {
-    const std::uint16_t addr = be16(pdu), count = be16(pdu + 2);
-    const std::uint16_t size = fc == MODBUS_FC_READ_HOLDING_REGISTERS ? nh : ni;
-    if (count < 1 || count > MODBUS_MAX_READ_REGISTERS || addr + count > size) {
-      stats.exceptions.fetch_add(1, std::memory_order_relaxed);
-      return false;
-    }
-  }
+  if (rc < 0) stats.dropped_frames.fetch_add(1, std::memory_order_relaxed);
   return true;
 }
 
