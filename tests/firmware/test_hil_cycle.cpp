@@ -1,0 +1,290 @@
+// Full cycles and injected faults against the simulated machine: (a) the core driving the
+// hil Plant directly, (b) the whole controller — HalMachineIo through the hal drivers over
+// loopback Modbus (lines too), runtime, mailbox — against tf::hil::SimulatedMachine in lock
+// step under a manual clock; (c) injected plant and device faults end in the expected cause
+// with safe outputs in the same tick.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "tf/fw/controller_runtime.hpp"
+#include "tf/fw/machine_io_hal.hpp"
+#include "tf/hil/plant.hpp"
+#include "tf/hil/simulated_machine.hpp"
+
+using namespace tf::fw;
+namespace hil = tf::hil;
+namespace hal = tf::hal;
+
+namespace {
+
+Recipe cycle_recipe() {
+  Recipe r;
+  r.material = Material::kAbs;
+  r.zone_percent = {100, 100, 100, 100};
+  r.heat_end = HeatEnd::kSheetTemperature;
+  r.sheet_target_c = 150;
+  r.heat_timeout_s = 900;
+  r.soak_s = 5;
+  r.raise_speed_m_s = 0.1;
+  r.vacuum_target_kpa = -60;
+  r.vacuum_timeout_s = 15;
+  r.vacuum_hold_s = 3;
+  r.cool_s = 15;
+  r.blowoff_s = 1;
+  r.lower_speed_m_s = 0.1;
+  return r;
+}
+
+FirmwareConfig hil_config(int zones) {
+  FirmwareConfig c;
+  c.zone_count = zones;
+  c.heater_peak_power_w = 3000;
+  c.platform_travel_m = 0.15;
+  c.has_vacuum_tank = true;
+  c.has_blowoff = true;
+  c.host_heartbeat_timeout_s = 0;  // the test is the host
+  return c;
+}
+
+struct PhaseLog {
+  std::vector<State> order;
+  std::vector<double> at_s;
+  void see(State s, double t) {
+    if (order.empty() || order.back() != s) {
+      order.push_back(s);
+      at_s.push_back(t);
+    }
+  }
+};
+
+// From the first tick (the sheet is already clamped: Ready) to Done.
+const std::vector<State> kCycle = {State::kReady, State::kHeat,    State::kSoak,  State::kRaise, State::kVacuum,
+                                   State::kCool,  State::kRelease, State::kLower, State::kDone};
+
+}  // namespace
+
+// (a) The core against the plant physics, the test mapping outputs to plant inputs.
+TEST(HilCycle, CoreDrivesThePlantThroughAFullCycle) {
+  hil::Plant plant;
+  const FirmwareConfig cfg = hil_config(plant.params().zones);
+  ControlCore core(cfg);
+  Inputs in;
+  in.recipe = cycle_recipe();
+  hil::PlantInputs pin = plant.make_inputs();
+  PhaseLog log;
+  double t = 0, max_speed = 0, min_kpa = 0, sheet_at_soak = 0, max_power = 0;
+  bool started = false;
+  plant.set_sheet_clamped(true);
+  while (t < 900) {
+    const auto& rd = plant.readings();
+    in.estop_ok = !rd.estop_pressed;
+    in.guard_closed = rd.guard_closed;
+    in.sheet_clamped = rd.sheet_clamped;
+    in.platform_top_limit = rd.top_limit;
+    in.platform_bottom_limit = rd.bottom_limit;
+    in.sag_beam_broken = rd.sag_beam_broken;
+    for (int z = 0; z < cfg.zone_count; ++z)
+      in.zones[static_cast<std::size_t>(z)].temperature_c = {rd.zone_thermocouple_c[static_cast<std::size_t>(z)],
+                                                             !rd.zone_sensor_error[static_cast<std::size_t>(z)], t};
+    in.sheet_temperature_c = {rd.ir_sheet_c, !rd.ir_sensor_error, t};
+    in.chamber_pressure_kpa = {rd.chamber_gauge_kpa, !rd.pressure_sensor_error, t};
+    in.drive_speed_m_s = {plant.state().platform_speed_m_s, true, t};
+    in.drive_updated_s = t;
+    in.command = (!started && core.outputs().state == State::kReady) ? Command::kStart : Command::kNone;
+    started = started || in.command == Command::kStart;
+    const Outputs& o = core.tick(in, t);
+    log.see(o.state, t);
+    if (o.state == State::kSoak && sheet_at_soak == 0) sheet_at_soak = rd.ir_sheet_c;
+    max_power = std::max(max_power, o.heat_power_w);
+    for (int z = 0; z < cfg.zone_count; ++z) pin.zone_drive[static_cast<std::size_t>(z)] = o.zone_ssr_on[static_cast<std::size_t>(z)] ? 1 : 0;
+    pin.heater_contactor = o.heater_contactor;
+    pin.drive_run = o.platform_run;
+    pin.drive_up = o.platform_speed_m_s >= 0;
+    pin.drive_speed_command_m_s = std::abs(o.platform_speed_m_s);
+    pin.vacuum_pump = o.vacuum_pump;
+    pin.vacuum_valve = o.vacuum_valve;
+    pin.tank_valve = o.tank_valve;
+    pin.vent_valve = o.vent_valve;
+    pin.blowoff_valve = o.blowoff_valve;
+    pin.cooling_fan = o.cooling_fan;
+    plant.step(pin, kTickPeriodS);
+    t += kTickPeriodS;
+    if (o.state == State::kRaise) max_speed = std::max(max_speed, plant.state().platform_speed_m_s);
+    if (o.state == State::kVacuum || o.state == State::kCool) min_kpa = std::min(min_kpa, plant.readings().chamber_gauge_kpa);
+    if (o.state == State::kDone || o.state == State::kFault) break;
+  }
+  EXPECT_EQ(log.order, kCycle) << "ended in " << state_name(core.outputs().state) << " " << fault_name(core.outputs().fault_cause);
+  EXPECT_GE(sheet_at_soak, 150.0);
+  EXPECT_LT(sheet_at_soak, 152.0);
+  EXPECT_NEAR(max_speed, 0.1, 0.005);  // the recipe's speed, reached and not exceeded
+  EXPECT_LE(min_kpa, -60.0);
+  EXPECT_LE(max_power, cfg.heater_peak_power_w);
+  EXPECT_GT(max_power, 0.0);
+  EXPECT_TRUE(plant.state().sheet_formed);
+  EXPECT_EQ(core.outputs().cycle_count, 1u);
+  EXPECT_LT(plant.state().platform_position_m, 0.01);
+}
+
+namespace {
+
+// (b) The whole controller against the simulated machine, in lock step.
+struct HilRig {
+  explicit HilRig(bool lines_over_modbus, Recipe recipe = cycle_recipe()) {
+    hil::SimulatedMachineOptions mo;
+    mo.lines_over_modbus = lines_over_modbus;
+    sim = std::make_unique<hil::SimulatedMachine>(mo);
+    auto io = hal::parse_io_config(sim->machine_config_json().at("io"));
+    if (!io) throw FwError(io.error().message);
+    cfg = parse_firmware_config(nlohmann::json{{"heater_peak_power_w", 3000}, {"platform_travel_mm", 150},
+                                               {"host_heartbeat_timeout_s", 0}},
+                                "test");
+    apply_io_equipment(cfg, *io, "test");
+    clock = std::make_unique<hal::ManualClock>(sim->time_s());
+    lines.input = [this](hal::InputSignal s) { return sim->input_line(s); };
+    lines.output = [this](hal::OutputSignal s) { return sim->output_line(s); };
+    lines.zone_ssr = [this](int z) { return sim->zone_ssr_line(z); };
+    mio = std::make_unique<HalMachineIo>(*io, cfg, *clock, &lines);
+    mb = std::make_unique<HostMailbox>(recipe);
+    rt = std::make_unique<ControllerRuntime>(cfg, *mio, *mb, *clock);
+    mio->poll();
+  }
+  const Outputs& step() {
+    sim->step(kTickPeriodS);
+    clock->set(sim->time_s());
+    if (k++ % 10 == 0) mio->poll();
+    const Outputs& o = rt->tick_once();
+    log.see(o.state, clock->now_s());
+    return o;
+  }
+  bool run_until(State s, double max_s) {
+    const double end = clock->now_s() + max_s;
+    while (clock->now_s() < end) {
+      const Outputs& o = step();
+      if (o.state == s) return true;
+      if (o.state == State::kFault && s != State::kFault) return false;
+    }
+    return false;
+  }
+  const Outputs& out() const { return rt->core().outputs(); }
+  std::unique_ptr<hil::SimulatedMachine> sim;
+  FirmwareConfig cfg;
+  std::unique_ptr<hal::ManualClock> clock;
+  SimulatedLineProvider lines;
+  std::unique_ptr<HalMachineIo> mio;
+  std::unique_ptr<HostMailbox> mb;
+  std::unique_ptr<ControllerRuntime> rt;
+  PhaseLog log;
+  long k = 0;
+};
+
+Recipe quick_recipe() {
+  Recipe r = cycle_recipe();
+  r.heat_end = HeatEnd::kTime;
+  r.heat_time_s = 5;
+  r.sheet_target_c = 60;  // the watch only needs a 2 °C gain per minute
+  return r;
+}
+
+}  // namespace
+
+TEST(HilCycle, ControllerThroughLoopbackModbusRunsAFullCycle) {
+  HilRig r(/*lines_over_modbus=*/true);
+  r.sim->set_sheet_clamped(true);
+  ASSERT_TRUE(r.run_until(State::kReady, 2));
+  r.mb->post_command(Command::kStart);
+  double sheet_at_soak = 0, max_speed = 0, min_kpa = 0;
+  while (r.clock->now_s() < 900) {
+    const Outputs& o = r.step();
+    if (o.state == State::kSoak && sheet_at_soak == 0) sheet_at_soak = r.mb->latest().in.sheet_temperature_c.value;
+    if (o.state == State::kRaise) max_speed = std::max(max_speed, r.sim->state().platform_speed_m_s);
+    if (o.state == State::kVacuum || o.state == State::kCool) min_kpa = std::min(min_kpa, r.sim->readings().chamber_gauge_kpa);
+    if (o.state == State::kDone || o.state == State::kFault) break;
+  }
+  EXPECT_EQ(r.log.order, kCycle) << state_name(r.out().state) << " " << fault_name(r.out().fault_cause);
+  // The IR value the controller saw over Modbus (0.1 °C counts, 10 Hz polls).
+  EXPECT_GE(sheet_at_soak, 150.0);
+  EXPECT_LT(sheet_at_soak, 153.0);
+  EXPECT_NEAR(max_speed, 0.1, 0.01);  // drive frequency quantised by the drive's 0.01 Hz counts
+  EXPECT_LE(min_kpa, -60.0);
+  EXPECT_TRUE(r.sim->state().sheet_formed);
+  EXPECT_EQ(r.out().cycle_count, 1u);
+}
+
+TEST(HilCycle, VacuumLeakFaultsWithTheChamberVented) {
+  HilRig r(false, quick_recipe());
+  r.sim->set_sheet_clamped(true);
+  ASSERT_TRUE(r.run_until(State::kReady, 2));
+  r.sim->set_fault("vacuum_leak");
+  r.mb->post_command(Command::kStart);
+  ASSERT_TRUE(r.run_until(State::kFault, 120));
+  EXPECT_EQ(r.out().fault_cause, FaultCause::kVacuumTimeout);
+  EXPECT_TRUE(outputs_are_safe(r.out()));
+  for (int i = 0; i < 300; ++i) r.step();  // 3 s: the vent opens the chamber
+  EXPECT_GT(r.sim->readings().chamber_gauge_kpa, -5.0);
+  EXPECT_TRUE(r.sim->inputs().vent_valve);
+  EXPECT_FALSE(r.sim->inputs().vacuum_pump);
+}
+
+TEST(HilCycle, SilentFieldDeviceIsAFieldDeviceTimeout) {
+  HilRig r(false, quick_recipe());
+  r.sim->set_sheet_clamped(true);
+  ASSERT_TRUE(r.run_until(State::kReady, 2));
+  r.mb->post_command(Command::kStart);
+  ASSERT_TRUE(r.run_until(State::kHeat, 1));
+  const double t0 = r.clock->now_s();
+  r.sim->set_fault("device_silent:vacuum_sensor");
+  ASSERT_TRUE(r.run_until(State::kFault, 10));
+  EXPECT_EQ(r.out().fault_cause, FaultCause::kFieldDeviceTimeout);
+  const double dt = r.clock->now_s() - t0;
+  EXPECT_GT(dt, r.cfg.field_device_timeout_s - 0.1);  // after the timeout (less one poll period)...
+  EXPECT_LT(dt, r.cfg.field_device_timeout_s + 1.0);  // ...and not long after
+  EXPECT_TRUE(outputs_are_safe(r.out()));
+  r.step();  // the plant's next step runs with what the lines were given
+  EXPECT_FALSE(r.sim->inputs().heater_contactor);
+}
+
+TEST(HilCycle, EstopDuringRaiseStopsThePlatformInTheSameTick) {
+  HilRig r(false, quick_recipe());
+  r.sim->set_sheet_clamped(true);
+  ASSERT_TRUE(r.run_until(State::kReady, 2));
+  r.mb->post_command(Command::kStart);
+  ASSERT_TRUE(r.run_until(State::kRaise, 30));
+  for (int i = 0; i < 30; ++i) r.step();
+  r.sim->press_estop(true);
+  const Outputs& o = r.step();  // the tick that reads the e-stop
+  EXPECT_EQ(o.state, State::kFault);
+  EXPECT_EQ(o.fault_cause, FaultCause::kEstop);
+  EXPECT_TRUE(outputs_are_safe(o));
+  for (int i = 0; i < 100; ++i) r.step();
+  EXPECT_FALSE(r.sim->inputs().drive_run);  // the drive got its stop over Modbus
+  EXPECT_LT(std::abs(r.sim->state().platform_speed_m_s), 0.002);  // and the platform ran down
+  r.sim->press_estop(false);
+  for (int i = 0; i < 100; ++i) r.step();
+  EXPECT_EQ(r.out().state, State::kFault);  // releasing the e-stop does not restart
+}
+
+TEST(HilCycle, ShortedSsrIsDetectedWithEveryOutputOff) {
+  HilRig r(false);
+  r.sim->set_fault("heater_runaway:2");
+  ASSERT_TRUE(r.run_until(State::kFault, 120));
+  EXPECT_EQ(r.out().fault_cause, FaultCause::kSsrShort);
+  EXPECT_EQ(r.out().fault_zone, 1);
+  r.step();
+  EXPECT_FALSE(r.sim->inputs().heater_contactor);
+}
+
+TEST(HilCycle, HeaterBurnoutFromTheControllerStatus) {
+  HilRig r(false, quick_recipe());
+  r.sim->set_sheet_clamped(true);
+  ASSERT_TRUE(r.run_until(State::kReady, 2));
+  r.mb->post_command(Command::kStart);
+  ASSERT_TRUE(r.run_until(State::kHeat, 1));
+  r.sim->set_fault("heater_burnout:3");
+  ASSERT_TRUE(r.run_until(State::kFault, 10));
+  EXPECT_EQ(r.out().fault_cause, FaultCause::kHeaterBurnout);
+  EXPECT_EQ(r.out().fault_zone, 2);
+}
