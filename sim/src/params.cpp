@@ -96,7 +96,7 @@ Params params_from_json_text(std::string_view json_text, std::string_view source
   nlohmann::json j;
   try {
     j = nlohmann::json::parse(json_text);
-  } catch (const nlohmann::json::parse_error& e) {
+  } catch (const nlohmann::json::exception& e) {  // parse_error, and out_of_range for 1e999
     throw Error(std::string(source) + ": not valid JSON (" + e.what() + ")");
   }
   if (!j.is_object()) throw Error(std::string(source) + ": expected a JSON object of parameters");
