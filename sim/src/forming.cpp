@@ -4,6 +4,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <limits>
 #include <memory>
 #include <string>
 
@@ -91,6 +92,7 @@ FormingResult simulate_forming(const Mesh& mold, const Params& params, const Sim
   std::unique_ptr<ViscousBendingEnergy> visc_bending;
   const bool viscous = params.viscosity_s > 0;
 
+  const double mold_top = placed.V.col(2).maxCoeff();
   const double lift = platform_lift_m(params);
   const double raise_time = lift / params.raise_speed_m_per_s;
   res.final_mold_lift_m = lift;
@@ -133,6 +135,16 @@ FormingResult simulate_forming(const Mesh& mold, const Params& params, const Sim
                           ") at t = " + fmt_time(t) + " in the " + ph.name + " phase";
         stopped = true;
         break;
+      }
+      if (raise_t0 >= 0 && !ph.vacuum) {
+        // While the mold is still far below the sheet, steps may cover half the gap; near it,
+        // at most max_raise_step_m of travel, so contact spreads at the mesh's resolution.
+        double lowest = std::numeric_limits<double>::infinity();
+        for (int v = 0; v < nv; ++v)
+          if (sheet.state[v] == VertexState::kFree) lowest = std::min(lowest, x[3 * v + 2]);
+        const double gap = lowest - mold_lift(t) - mold_top;
+        ctl.dt_max = std::max(options.max_raise_step_m, 0.5 * gap) / params.raise_speed_m_per_s;
+        ctl.dt = std::min(std::max(ctl.dt, 0.5 * ctl.dt_max), ctl.dt_max);
       }
       const double dt = std::min(ctl.dt, t_end - t);
       const double lift0 = mold_lift(t), lift1 = mold_lift(t + dt);

@@ -4,6 +4,7 @@
 #include <Eigen/SparseCholesky>
 #include <algorithm>
 #include <chrono>
+#include <cstdint>
 #include <cmath>
 #include <limits>
 
@@ -61,8 +62,80 @@ struct BackwardEulerSolver::Factorizer {
   }
 };
 
+// The reduced Hessian's lower triangle. The terms append their triplets in a fixed order, so
+// while the triplet sequence (checked by its count and a hash of its indices) and the free set
+// are unchanged, each triplet's slot in the compressed matrix is known and assembly is one
+// scatter pass instead of a sort (setFromTriplets) per Newton iteration.
+struct BackwardEulerSolver::Assembly {
+  SpMat H;
+  std::vector<int> red;        // free numbering the slots were made for
+  size_t count = 0;
+  std::uint64_t hash = 0;
+  std::vector<int> slot;       // per triplet: index into H's values, -1 when dropped
+  std::vector<int> diag_slot;  // per reduced coordinate
+  Triplets scratch;
+};
+
+namespace {
+std::uint64_t index_hash(const Triplets& trip) {
+  std::uint64_t h = 1469598103934665603ull;
+  for (const auto& t : trip) {
+    h ^= static_cast<std::uint64_t>(static_cast<std::uint32_t>(t.row())) << 32 | static_cast<std::uint32_t>(t.col());
+    h *= 1099511628211ull;
+  }
+  return h;
+}
+int find_slot(const SpMat& H, int row, int col) {
+  const int* begin = H.innerIndexPtr() + H.outerIndexPtr()[col];
+  const int* end = H.innerIndexPtr() + H.outerIndexPtr()[col + 1];
+  const int* it = std::lower_bound(begin, end, row);
+  return (it != end && *it == row) ? static_cast<int>(it - H.innerIndexPtr()) : -1;
+}
+}  // namespace
+
+void BackwardEulerSolver::assemble_reduced(const Triplets& trip, const std::vector<int>& red, int m,
+                                           double inv_dt2, Eigen::SparseMatrix<double>& H) {
+  Assembly& A = *assembly_;
+  const std::uint64_t h = index_hash(trip);
+  if (!(A.count == trip.size() && A.hash == h && A.red == red && H.rows() == m)) {
+    Triplets& rt = A.scratch;
+    rt.clear();
+    rt.reserve(trip.size() / 2 + m);
+    for (int i = 0; i < m; ++i) rt.emplace_back(i, i, 0.0);
+    for (const auto& t : trip) {
+      const int a = red[t.row()], b = red[t.col()];
+      if (a >= 0 && b >= 0 && a >= b) rt.emplace_back(a, b, 0.0);
+    }
+    H.resize(m, m);
+    H.setFromTriplets(rt.begin(), rt.end());
+    H.makeCompressed();
+    Triplets().swap(rt);
+    A.slot.resize(trip.size());
+    for (size_t k = 0; k < trip.size(); ++k) {
+      const int a = red[trip[k].row()], b = red[trip[k].col()];
+      A.slot[k] = (a >= 0 && b >= 0 && a >= b) ? find_slot(H, a, b) : -1;
+    }
+    A.diag_slot.resize(m);
+    for (int i = 0; i < m; ++i) A.diag_slot[i] = find_slot(H, i, i);
+    A.red = red;
+    A.count = trip.size();
+    A.hash = h;
+  }
+  double* val = H.valuePtr();
+  std::fill(val, val + H.nonZeros(), 0.0);
+  for (size_t k = 0; k < trip.size(); ++k)
+    if (A.slot[k] >= 0) val[A.slot[k]] += trip[k].value();
+  for (int i = 0; i < m; ++i) {
+    // the diagonal mass term of the coordinate i (reduced): find its full index once
+    val[A.diag_slot[i]] += reduced_mass_[i] * inv_dt2;
+  }
+}
+
 BackwardEulerSolver::BackwardEulerSolver(Eigen::VectorXd mass_per_dof, NewtonSettings settings)
-    : mass_(std::move(mass_per_dof)), settings_(settings), factorizer_(std::make_unique<Factorizer>()) {
+    : mass_(std::move(mass_per_dof)),
+      settings_(settings),
+      factorizer_(std::make_unique<Factorizer>()),
+      assembly_(std::make_unique<Assembly>()) {
   factorizer_->kind = settings_.solver;
 }
 BackwardEulerSolver::~BackwardEulerSolver() = default;
@@ -89,6 +162,9 @@ StepResult BackwardEulerSolver::step(const Eigen::VectorXd& x_k, const Eigen::Ve
   int m = 0;
   for (Eigen::Index i = 0; i < n; ++i)
     if (!fixed[i / 3]) red[i] = m++;
+  reduced_mass_.resize(m);
+  for (Eigen::Index i = 0; i < n; ++i)
+    if (red[i] >= 0) reduced_mass_[red[i]] = mass_[i];
   const Eigen::VectorXd x_hat = x_k + dt * v_k;
   Eigen::VectorXd x(n);
   for (Eigen::Index i = 0; i < n; ++i) x[i] = fixed[i / 3] ? x_prescribed[i] : x_hat[i];
@@ -108,8 +184,7 @@ StepResult BackwardEulerSolver::step(const Eigen::VectorXd& x_k, const Eigen::Ve
   const double inv_dt2 = 1.0 / (dt * dt);
   Eigen::VectorXd g(n);
   Triplets trip;
-  Triplets red_trip;
-  SpMat H(m, m);
+  SpMat& H = assembly_->H;
   for (int it = 0; it < settings_.max_iterations; ++it) {
     r.newton_iterations = it + 1;
     auto t0 = Clock::now();
@@ -117,18 +192,9 @@ StepResult BackwardEulerSolver::step(const Eigen::VectorXd& x_k, const Eigen::Ve
     trip.clear();
     for (const EnergyTerm* t : terms) t->evaluate(x, &g, &trip, true);
     Eigen::VectorXd gr(m);
-    red_trip.clear();
-    red_trip.reserve(trip.size() / 2 + m);
-    for (Eigen::Index i = 0; i < n; ++i) {
-      if (red[i] < 0) continue;
-      gr[red[i]] = g[i] + mass_[i] * (x[i] - x_hat[i]) * inv_dt2;
-      red_trip.emplace_back(red[i], red[i], mass_[i] * inv_dt2);
-    }
-    for (const auto& tr : trip) {
-      const int a = red[tr.row()], b = red[tr.col()];
-      if (a >= 0 && b >= 0 && a >= b) red_trip.emplace_back(a, b, tr.value());
-    }
-    H.setFromTriplets(red_trip.begin(), red_trip.end());
+    for (Eigen::Index i = 0; i < n; ++i)
+      if (red[i] >= 0) gr[red[i]] = g[i] + mass_[i] * (x[i] - x_hat[i]) * inv_dt2;
+    assemble_reduced(trip, red, m, inv_dt2, H);
     timings_.assembly_s += seconds_since(t0);
 
     // Newton direction; shift the diagonal when the factorisation fails or the direction
@@ -139,10 +205,12 @@ StepResult BackwardEulerSolver::step(const Eigen::VectorXd& x_k, const Eigen::Ve
     const double diag_scale = H.diagonal().cwiseAbs().maxCoeff();
     bool ok = false;
     for (int attempt = 0; attempt < 12; ++attempt) {
-      SpMat Hs = H;
-      if (shift > 0)
-        for (int i = 0; i < m; ++i) Hs.coeffRef(i, i) += shift;
-      if (factorizer_->factorize(Hs, timings_)) {
+      SpMat shifted;
+      if (shift > 0) {
+        shifted = H;
+        for (int i = 0; i < m; ++i) shifted.coeffRef(i, i) += shift;
+      }
+      if (factorizer_->factorize(shift > 0 ? shifted : H, timings_)) {
         d = factorizer_->solve(-gr);
         if (d.allFinite() && gr.dot(d) < 0) {
           ok = true;

@@ -67,10 +67,15 @@ class BackwardEulerSolver {
 
  private:
   struct Factorizer;
+  struct Assembly;
+  void assemble_reduced(const Triplets& trip, const std::vector<int>& red, int m, double inv_dt2,
+                        Eigen::SparseMatrix<double>& H);
   Eigen::VectorXd mass_;
+  Eigen::VectorXd reduced_mass_;
   NewtonSettings settings_;
   SolverTimings timings_;
   std::unique_ptr<Factorizer> factorizer_;
+  std::unique_ptr<Assembly> assembly_;
 };
 
 // Adaptive step size: halved on a failed step, grown after easy ones, within [min, max].
