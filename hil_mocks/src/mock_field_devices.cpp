@@ -232,7 +232,7 @@ void MockIoModule::refresh(const Plant& plant) {
 }
 
 void MockIoModule::drive(PlantInputs& in) const {
-  auto coil = [&](std::size_t a) { return const_cast<MockIoModule*>(this)->bank().bit(RegisterTable::kCoil, static_cast<std::uint16_t>(a)); };
+  auto coil = [&](std::size_t a) { return bank().bit(RegisterTable::kCoil, static_cast<std::uint16_t>(a)); };
   for (std::size_t i = 0; i < hal::kAllOutputSignals.size(); ++i) {
     const bool on = coil(i);
     switch (hal::kAllOutputSignals[i]) {

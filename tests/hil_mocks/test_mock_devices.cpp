@@ -2,6 +2,7 @@
 // machine config the simulated machine writes: registers and scaling of each profile,
 // commands reaching the plant, communication faults, a hostile client.
 #include <arpa/inet.h>
+#include <fcntl.h>
 #include <gtest/gtest.h>
 #include <modbus/modbus.h>
 #include <netinet/in.h>
@@ -304,6 +305,21 @@ TEST(MockDevices, RtuOverSocatPtyPairServesSeveralUnits) {
     auto e = estop.read();
     ASSERT_TRUE(e.ok());
     EXPECT_TRUE(*e);
+    // Line noise: half a frame, then a whole frame with a bad CRC, written straight onto the
+    // line. The server discards both after the inter-frame silence and keeps serving.
+    {
+      const int fd = ::open((dir / "ttyHIL").c_str(), O_RDWR | O_NOCTTY);
+      ASSERT_GE(fd, 0);
+      const std::uint8_t half[] = {0x01, 0x03, 0x20};
+      ASSERT_EQ(::write(fd, half, sizeof half), 3);
+      std::this_thread::sleep_for(std::chrono::milliseconds(60));
+      const std::uint8_t bad_crc[] = {0x01, 0x03, 0x20, 0x00, 0x00, 0x01, 0x00, 0x00};
+      ASSERT_EQ(::write(fd, bad_crc, sizeof bad_crc), 8);
+      std::this_thread::sleep_for(std::chrono::milliseconds(60));
+      ::close(fd);
+      auto after = tc.read_pv_c();
+      EXPECT_TRUE(after.ok()) << after.error().message;
+    }
     r.machine->set_fault("device_garbage:platform_drive");
     EXPECT_FALSE(drive.read_status().ok());  // CRC error at the client
     r.machine->set_fault("device_silent:zone2");

@@ -69,6 +69,7 @@ class MockDevice {
   const std::string& name() const { return name_; }
   int unit_id() const { return unit_id_; }
   RegisterBank& bank() { return bank_; }
+  const RegisterBank& bank() const { return bank_; }
 
   // Exception code for a request this device refuses (default: the bank's address checks).
   virtual std::optional<int> check(int function, hal::RegisterTable table, std::uint16_t address, int count,
