@@ -1,0 +1,116 @@
+// simulate_forming end to end on a small pyramid: completes, result in the mold file's
+// coordinates on the offset surface, mirror symmetric, converging as the time step shrinks.
+#include <gtest/gtest.h>
+
+#include <Eigen/Geometry>
+#include <cmath>
+#include <cstdio>
+
+#include "tf/sim/contact.hpp"
+#include "tf/sim/forming.hpp"
+
+namespace tf::sim {
+namespace {
+
+Mesh pyramid(double base_m, double height_m, const Eigen::Vector3d& shift) {
+  Mesh m;
+  const double b = base_m / 2;
+  m.V.resize(5, 3);
+  m.V << -b, -b, 0, b, -b, 0, b, b, 0, -b, b, 0, 0, 0, height_m;
+  m.V.rowwise() += shift.transpose();
+  m.F.resize(6, 3);
+  m.F << 0, 1, 4, 1, 2, 4, 2, 3, 4, 3, 0, 4, 0, 2, 1, 0, 3, 2;
+  return m;
+}
+
+Params small_machine() {
+  Params p;
+  p.sheet_width_mm = 120;
+  p.sheet_length_mm = 130;
+  p.chamber_depth_mm = 60;
+  p.relaxation_time_s = 0.2;
+  return p;
+}
+
+int mirror_vertex(const FormingResult& r, int v, bool mx) {
+  Eigen::RowVector2d t = r.flat_mm.row(v);
+  (mx ? t.x() : t.y()) *= -1;
+  for (int w = 0; w < r.flat_mm.rows(); ++w)
+    if ((r.flat_mm.row(w) - t).norm() < 1e-6) return w;
+  return -1;
+}
+
+TEST(FormingPyramid, CompletesOnTheMoldInItsFileCoordinatesAndIsSymmetric) {
+  const Eigen::Vector3d shift(0.3, -0.2, 0.1);  // arbitrary file coordinates
+  const Mesh mold = pyramid(0.06, 0.03, shift);
+  SimulationOptions o;
+  o.target_triangles = 600;
+  const FormingResult r = simulate_forming(mold, small_machine(), o);
+  ASSERT_TRUE(r.completed) << r.termination;
+  EXPECT_EQ(r.termination, "all free vertices glued");
+  ASSERT_EQ(r.phases.size(), 3u);
+  EXPECT_NEAR(r.phases[0].simulated_time_s, 0.2, 1e-9);
+  EXPECT_NEAR(r.phases[1].simulated_time_s, 0.06 / 0.1, 1e-9);  // chamber depth at 0.1 m/s
+  // Every glued vertex lies on the offset surface of the mold or of the plate (z = base),
+  // in the mold file's coordinates.
+  // The mold in file coordinates lowered by its base height, with the plate at z = 0.
+  const MoldContact mold_only(mold.V.rowwise() - Eigen::RowVector3d(0, 0, shift.z()), mold.F,
+                              Eigen::Vector2d(-2, -2), Eigen::Vector2d(2, 2));
+  int glued = 0, on_mold = 0;
+  for (int v = 0; v < r.formed.rows(); ++v) {
+    if (r.state[v] != VertexState::kGlued) continue;
+    ++glued;
+    const Eigen::Vector3d p = r.formed.row(v);
+    const Eigen::Vector3d q = p - Eigen::Vector3d(0, 0, shift.z());  // plate of this query at z = 0
+    Eigen::Vector3d cl;
+    bool plate = false;
+    const double d = mold_only.distance(q, 0.01, &cl, &plate);
+    on_mold += !plate;
+    EXPECT_LT(d, 1.0e-3) << "vertex " << v;   // within about half a (thinned) thickness
+    EXPECT_GT(d, 0.05e-3) << "vertex " << v;  // and not inside
+  }
+  EXPECT_GT(glued, 0.9 * (r.formed.rows() - 4 * std::sqrt(r.formed.rows())));
+  EXPECT_GT(on_mold, 20);
+  // Mirror symmetry in x and in y of the formed sheet about the mold's axis.
+  double worst = 0;
+  for (int v = 0; v < r.formed.rows(); ++v)
+    for (bool mx : {true, false}) {
+      const int w = mirror_vertex(r, v, mx);
+      ASSERT_GE(w, 0);
+      Eigen::Vector3d a = r.formed.row(v).transpose() - shift, b = r.formed.row(w).transpose() - shift;
+      (mx ? b.x() : b.y()) *= -1;
+      worst = std::max(worst, (a - b).norm());
+    }
+  std::printf("largest mirror asymmetry: %.3g mm\n", worst * 1e3);
+  EXPECT_LT(worst, 1e-5);
+  // Volume conserved: sum of thickness x current area = h0 x flat area.
+  double vol = 0;
+  for (int f = 0; f < r.F.rows(); ++f) {
+    const Eigen::Vector3d a = r.formed.row(r.F(f, 0)), b = r.formed.row(r.F(f, 1)), cc = r.formed.row(r.F(f, 2));
+    vol += r.thickness_m[f] * 0.5 * (b - a).cross(cc - a).norm();
+  }
+  EXPECT_NEAR(vol, 1e-3 * 0.1 * 0.11, 1e-9);
+}
+
+TEST(FormingPyramid, ConvergesAsTheTimeStepShrinks) {
+  const Mesh mold = pyramid(0.06, 0.03, Eigen::Vector3d::Zero());
+  std::vector<Vertices> runs;
+  for (double scale : {4.0, 2.0, 1.0}) {
+    SimulationOptions o;
+    o.target_triangles = 300;
+    o.max_raise_step_m = 1e-3 * scale;
+    o.max_step_vacuum_s = 1e-3 * scale;
+    o.max_step_relaxation_s = 0.02 * scale;
+    const FormingResult r = simulate_forming(mold, small_machine(), o);
+    ASSERT_TRUE(r.completed) << r.termination;
+    runs.push_back(r.formed);
+  }
+  const double d1 = (runs[0] - runs[2]).rowwise().norm().mean();
+  const double d2 = (runs[1] - runs[2]).rowwise().norm().mean();
+  std::printf("mean distance to the finest run: %.4g mm (4x step), %.4g mm (2x step)\n", d1 * 1e3, d2 * 1e3);
+  EXPECT_LT(d2, d1);
+  EXPECT_LT(d2, 1e-3);
+}
+
+}  // namespace
+}  // namespace tf::sim
