@@ -12,6 +12,7 @@
 #include <chrono>
 #include <cmath>
 #include <filesystem>
+#include <random>
 #include <thread>
 
 #include "tf/hal/devices/analog_input.hpp"
@@ -278,6 +279,68 @@ TEST(MockDevices, HostileClientDoesNotStallOthers) {
   EXPECT_EQ(read(half, &b, 1), 0);
   close(half);
   close(junk);
+}
+
+TEST(MockDevices, RandomRequestsNeitherCrashNorWedgeTheServer) {
+  // Bounded random test: well-framed Modbus TCP requests with random unit, function, address,
+  // count and payload (a fixed seed, so a failure repeats). Every one gets an answer or the
+  // connection is closed; afterwards the devices still answer correctly.
+  Rig r = make_rig();
+  std::mt19937 rng(4);
+  std::uniform_int_distribution<int> byte(0, 255);
+  int fd = -1;
+  auto reconnect = [&] {
+    if (fd >= 0) close(fd);
+    fd = socket(AF_INET, SOCK_STREAM, 0);
+    sockaddr_in a{};
+    a.sin_family = AF_INET;
+    a.sin_port = htons(static_cast<std::uint16_t>(r.machine->tcp_port()));
+    inet_pton(AF_INET, "127.0.0.1", &a.sin_addr);
+    ASSERT_EQ(connect(fd, reinterpret_cast<sockaddr*>(&a), sizeof a), 0);
+    timeval tv{0, 300000};
+    setsockopt(fd, SOL_SOCKET, SO_RCVTIMEO, &tv, sizeof tv);
+  };
+  reconnect();
+  const int units[] = {0, 1, 2, 4, 100, 101, 102, 103, 200};
+  const int functions[] = {1, 2, 3, 4, 5, 6, 15, 16, 7, 8, 0x11, 0x17, 0x2B, 0};
+  int answered = 0, dropped = 0;
+  for (int i = 0; i < 300; ++i) {
+    std::vector<std::uint8_t> pdu{static_cast<std::uint8_t>(functions[byte(rng) % 14])};
+    const int extra = byte(rng) % 12;
+    for (int k = 0; k < 4 + extra; ++k) pdu.push_back(static_cast<std::uint8_t>(byte(rng)));
+    if (byte(rng) % 2) {  // a plausible address inside a profile
+      pdu[1] = 0x20;
+      pdu[2] = static_cast<std::uint8_t>(byte(rng) % 8);
+    }
+    const std::size_t len = pdu.size() + 1;
+    std::vector<std::uint8_t> frame{static_cast<std::uint8_t>(i >> 8), static_cast<std::uint8_t>(i & 0xFF), 0, 0,
+                                    static_cast<std::uint8_t>(len >> 8), static_cast<std::uint8_t>(len & 0xFF),
+                                    static_cast<std::uint8_t>(units[byte(rng) % 9])};
+    frame.insert(frame.end(), pdu.begin(), pdu.end());
+    if (write(fd, frame.data(), frame.size()) != static_cast<ssize_t>(frame.size())) {
+      ++dropped;
+      reconnect();
+      continue;
+    }
+    std::uint8_t reply[512];
+    const ssize_t got = read(fd, reply, sizeof reply);
+    if (got > 0) {
+      ++answered;
+    } else {
+      ++dropped;  // closed by the server (unparseable) or no answer (a frame still incomplete)
+      reconnect();
+    }
+  }
+  close(fd);
+  EXPECT_GT(answered, 100);
+  auto tc = zone_controller(r, 0);
+  auto pv = tc.read_pv_c();
+  ASSERT_TRUE(pv.ok()) << pv.error().message;
+  EXPECT_NEAR(*pv, r.machine->state().element_c[0], 0.051);
+  const auto& d = *r.io.platform_drive;
+  hal::PlatformDrive drive(*r.bus, d.unit_id, d.profile, d.name);
+  EXPECT_TRUE(drive.read_status().ok());
+  std::printf("random requests: %d answered, %d dropped or unanswered\n", answered, dropped);
 }
 
 TEST(MockDevices, RtuOverSocatPtyPairServesSeveralUnits) {
