@@ -1,0 +1,79 @@
+// bench_sim_forming: the forming simulation of the pyramid calibration mold (paper §3.3) with
+// the paper's parameters. Prints, per sheet resolution, the median wall time of repeated runs,
+// the process's peak RSS and where the time went (assembly, factorisation, contact queries,
+// line search). Run one resolution per process for a clean peak RSS:
+//   bench_sim_forming --triangles 10000 --repeats 3 [--cholmod] [--mold examples/pyramid.stl]
+#include <sys/resource.h>
+
+#include <CLI/CLI.hpp>
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <vector>
+
+#include "tf/sim/forming.hpp"
+#include "tf/sim/forming_output.hpp"
+#include "tf/sim/mesh_io.hpp"
+
+namespace {
+
+// The calibration pyramid when no file is given: square base 120 mm, 60 mm tall, closed.
+tf::sim::Mesh generated_pyramid() {
+  tf::sim::Mesh m;
+  const double b = 0.06, h = 0.06;
+  m.V.resize(5, 3);
+  m.V << -b, -b, 0, b, -b, 0, b, b, 0, -b, b, 0, 0, 0, h;
+  m.F.resize(6, 3);
+  m.F << 0, 1, 4, 1, 2, 4, 2, 3, 4, 3, 0, 4, 0, 2, 1, 0, 3, 2;
+  m.source_path = "generated pyramid 120 x 120 x 60 mm";
+  return m;
+}
+
+double median(std::vector<double> v) {
+  std::sort(v.begin(), v.end());
+  return v.size() % 2 ? v[v.size() / 2] : 0.5 * (v[v.size() / 2 - 1] + v[v.size() / 2]);
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"Benchmark of the forming simulation on the pyramid calibration mold"};
+  std::vector<int> triangles{2500};
+  int repeats = 3;
+  bool cholmod = false;
+  std::string mold_path;
+  app.add_option("--triangles", triangles, "sheet resolutions (one process per value gives a clean peak RSS)");
+  app.add_option("--repeats", repeats, "runs per resolution (median reported)");
+  app.add_flag("--cholmod", cholmod, "CHOLMOD supernodal instead of Eigen SimplicialLDLT");
+  app.add_option("--mold", mold_path, "mold file (mm); default: examples/pyramid.stl if present, else a generated pyramid");
+  CLI11_PARSE(app, argc, argv);
+  const auto bundled = std::filesystem::path(__FILE__).parent_path().parent_path() / "examples" / "pyramid.stl";
+  if (mold_path.empty() && std::filesystem::exists(bundled)) mold_path = bundled.string();
+  const tf::sim::Mesh mold = mold_path.empty() ? generated_pyramid() : tf::sim::load_model(mold_path);
+  std::printf("mold: %s; solver: %s; repeats: %d\n", mold_path.empty() ? mold.source_path.c_str() : mold_path.c_str(),
+              cholmod ? "CHOLMOD supernodal LLT" : "Eigen SimplicialLDLT", repeats);
+  std::printf("%9s %9s %9s %9s %9s %9s %9s %9s %7s %6s %s\n", "triangles", "median_s", "assembly", "factor",
+              "linesrch", "contact", "updates", "rss_MiB", "newton", "steps", "termination");
+  for (int n : triangles) {
+    std::vector<double> wall;
+    tf::sim::FormingResult last;
+    for (int r = 0; r < repeats; ++r) {
+      tf::sim::SimulationOptions o;
+      o.target_triangles = n;
+      o.use_cholmod = cholmod;
+      const auto t0 = std::chrono::steady_clock::now();
+      last = tf::sim::simulate_forming(mold, tf::sim::Params{}, o);
+      wall.push_back(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+    }
+    rusage ru{};
+    getrusage(RUSAGE_SELF, &ru);
+    int newton = 0, steps = 0;
+    for (const auto& p : last.phases) newton += p.newton_iterations, steps += p.steps;
+    const auto& t = last.timings;
+    std::printf("%9ld %9.2f %9.2f %9.2f %9.2f %9.3f %9.2f %9.0f %7d %6d %s\n", static_cast<long>(last.F.rows()),
+                median(wall), t.assembly_s, t.factorization_s, t.line_search_s, t.contact_s, t.update_s,
+                ru.ru_maxrss / 1024.0, newton, steps, last.termination.c_str());
+  }
+  return 0;
+}
