@@ -91,11 +91,14 @@ void write_obj(const Mesh& mesh, const std::string& path, const ObjWriteOptions&
         const Material& mat = mesh.materials[i];
         std::fprintf(m.get(), "newmtl %s\nKd %.6g %.6g %.6g\n", mat.name.empty() ? ("material" + std::to_string(i)).c_str() : mat.name.c_str(),
                      mat.diffuse_rgb.x(), mat.diffuse_rgb.y(), mat.diffuse_rgb.z());
-        // A texture that exists as a file: point at it relative to the OBJ's folder.
+        // A texture that exists as a file: relative to the OBJ's folder when it lies inside
+        // it (the pair can be moved together), absolute otherwise.
         std::error_code ec;
         if (!mat.texture_file.empty() && fs::exists(mat.texture_file, ec)) {
-          fs::path rel = fs::proximate(mat.texture_file, obj_dir.empty() ? fs::path(".") : obj_dir, ec);
-          std::fprintf(m.get(), "map_Kd %s\n", (ec ? mat.texture_file : rel.string()).c_str());
+          const fs::path abs = fs::absolute(mat.texture_file, ec);
+          const fs::path rel = fs::proximate(abs, fs::absolute(obj_dir.empty() ? fs::path(".") : obj_dir), ec);
+          const bool inside = !ec && !rel.empty() && *rel.begin() != "..";
+          std::fprintf(m.get(), "map_Kd %s\n", (inside ? rel : abs).string().c_str());
         }
       }
     }

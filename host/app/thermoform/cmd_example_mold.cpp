@@ -1,0 +1,44 @@
+// thermoform example-mold pyramid|hemisphere --out FILE.stl: the bundled example molds,
+// generated (examples/make-examples.sh regenerates examples/*.stl with it).
+#include <iostream>
+#include <memory>
+
+#include "tf/host/command.hpp"
+#include "tf/sim/example_molds.hpp"
+#include "tf/sim/mesh_io.hpp"
+
+namespace {
+
+struct ExampleArgs {
+  std::string shape;
+  std::string out;
+  double base_mm = 100, height_mm = 40;    // pyramid
+  double radius_mm = 50;                   // hemisphere
+  int segments = 64, rings = 16;
+};
+
+tf::host::CommandRegistrar reg{
+    "example-mold", "Write an example mold as binary STL: a square pyramid (calibration) or a hemisphere",
+    [](CLI::App& cmd) -> tf::host::CommandRun {
+      auto a = std::make_shared<ExampleArgs>();
+      cmd.add_option("SHAPE", a->shape, "pyramid or hemisphere")->required()->check(CLI::IsMember({"pyramid", "hemisphere"}));
+      cmd.add_option("--out", a->out, "output STL file (millimetres)")->required();
+      cmd.add_option("--base-mm", a->base_mm, "pyramid: side of the square base (default 100)")->check(CLI::PositiveNumber);
+      cmd.add_option("--height-mm", a->height_mm, "pyramid: height of the apex (default 40)")->check(CLI::PositiveNumber);
+      cmd.add_option("--radius-mm", a->radius_mm, "hemisphere: radius (default 50)")->check(CLI::PositiveNumber);
+      cmd.add_option("--segments", a->segments, "hemisphere: facets around the axis (default 64)")->check(CLI::Range(3, 100000));
+      cmd.add_option("--rings", a->rings, "hemisphere: facet rings from equator to pole (default 16)")->check(CLI::Range(1, 100000));
+      return [a]() {
+        const tf::sim::Mesh m = a->shape == "pyramid"
+                                    ? tf::sim::make_pyramid_mold(a->base_mm * 1e-3, a->height_mm * 1e-3)
+                                    : tf::sim::make_hemisphere_mold(a->radius_mm * 1e-3, a->segments, a->rings);
+        tf::sim::write_stl(m, a->out);
+        const tf::sim::Bounds b = tf::sim::bounds(m.V);
+        std::cout << "wrote " << a->out << ": " << a->shape << ", " << m.num_vertices() << " vertices, " << m.num_faces()
+                  << " faces, " << b.size().x() * 1e3 << " x " << b.size().y() * 1e3 << " x " << b.size().z() * 1e3
+                  << " mm\n";
+        return 0;
+      };
+    }};
+
+}  // namespace
