@@ -301,6 +301,18 @@ TemperatureControllerConfig parse_temperature_controller(const json& j, const st
   c.profile = *prof;
   c.bus = parse_bus_ref(f, io);
   c.unit_id = parse_unit_id(f, io, c.bus);
+  if (auto* d = f.get("temperature_decimals")) {
+    // The E5CC's decimals follow its input type and decimal-point setting; the TK reports its
+    // own in a register, so a fixed number there would contradict the device.
+    if (c.profile.decimal_point.present) {
+      fail(f.at("temperature_decimals"), "profile " + id + " reads its decimal point from the device; leave this out");
+    }
+    const auto n = as_int(*d, f.at("temperature_decimals"), 0, 3);
+    const double scale = std::pow(10.0, -static_cast<double>(n));
+    c.profile.pv.scale = scale;
+    c.profile.sp_read.scale = scale;
+    c.profile.sp_write.scale = scale;
+  }
   apply_overrides(c.profile, f);
   f.finish();
   return c;

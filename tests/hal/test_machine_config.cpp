@@ -189,6 +189,25 @@ TEST(MachineConfig, StructuralMistakes) {
   EXPECT_EQ(error_of(io), "");
 }
 
+TEST(MachineConfig, TemperatureDecimalsScaleEveryTemperatureRow) {
+  json io = example_io();
+  io["heater_zones"][0]["temperature_controller"]["temperature_decimals"] = 0;
+  auto r = parse_io_config(io);
+  ASSERT_TRUE(r) << r.error().message;
+  const auto& p = r->heater_zones[0].temperature_controller->profile;
+  EXPECT_DOUBLE_EQ(p.pv.scale, 1.0);
+  EXPECT_DOUBLE_EQ(p.sp_read.scale, 1.0);
+  EXPECT_DOUBLE_EQ(p.sp_write.scale, 1.0);
+  EXPECT_DOUBLE_EQ(p.mv_heating.scale, 0.1);  // not a temperature
+
+  io["heater_zones"][0]["temperature_controller"]["temperature_decimals"] = 4;
+  EXPECT_EQ(error_of(io), "io.heater_zones[0].temperature_controller.temperature_decimals: must be <= 3");
+  io["heater_zones"][0]["temperature_controller"] = {{"profile", "autonics_tk"}, {"bus", "rs485"}, {"unit_id", 4},
+                                                     {"temperature_decimals", 1}};
+  EXPECT_TRUE(starts_with(error_of(io), "io.heater_zones[0].temperature_controller.temperature_decimals: profile autonics_tk"))
+      << error_of(io);
+}
+
 TEST(MachineConfig, FileErrorsNameTheFile) {
   tf::hal::test::TempDir dir;
   auto missing = load_io_config(dir.path() / "nope.json");
