@@ -1,0 +1,199 @@
+// Dihedral angle and the hinge bending energy: known angles, gradient and Hessian against
+// central differences at random, folded, flat and near-flat states, rigid-motion invariance,
+// PSD projection of the 12x12 blocks.
+#include <gtest/gtest.h>
+
+#include <Eigen/Eigenvalues>
+#include <cmath>
+#include <random>
+
+#include "energy_test_support.hpp"
+#include "tf/sim/bending_energy.hpp"
+#include "tf/sim/dihedral_angle.hpp"
+#include "tf/sim/psd_projection.hpp"
+
+using namespace tf::sim;
+using namespace tf::sim::test;
+using V3 = Eigen::Vector3d;
+
+namespace {
+Params material() {
+  Params p;
+  p.youngs_modulus_pa = 2.75e6;
+  p.poisson_ratio = 0.35;
+  return p;
+}
+
+// Hinge along x: left face (x0, x1, x2) in the plane z = 0 (normal +z), x3 rotated by phi
+// about the edge from its flat position (0.5, -1, 0) towards +z.
+void folded_hinge(double phi, V3 x[4]) {
+  x[0] = V3(0, 0, 0);
+  x[1] = V3(1, 0, 0);
+  x[2] = V3(0.3, 0.8, 0);
+  x[3] = V3(0.6, -std::cos(phi), std::sin(phi));
+}
+
+// Central differences of dihedral_angle's value (gradient) and gradient (Hessian).
+void dihedral_fd_errors(const V3 x[4], double h, double* grad_err, double* hess_err) {
+  Vec12 g;
+  Mat12 H;
+  dihedral_angle(x[0], x[1], x[2], x[3], &g, &H);
+  Vec12 g_fd;
+  Mat12 H_fd;
+  for (int i = 0; i < 12; ++i) {
+    V3 xp[4] = {x[0], x[1], x[2], x[3]}, xm[4] = {x[0], x[1], x[2], x[3]};
+    xp[i / 3][i % 3] += h;
+    xm[i / 3][i % 3] -= h;
+    Vec12 gp, gm;
+    const double tp = dihedral_angle(xp[0], xp[1], xp[2], xp[3], &gp, nullptr);
+    const double tm = dihedral_angle(xm[0], xm[1], xm[2], xm[3], &gm, nullptr);
+    g_fd[i] = (tp - tm) / (2 * h);
+    H_fd.col(i) = (gp - gm) / (2 * h);
+  }
+  *grad_err = (g_fd - g).norm() / g.norm();
+  *hess_err = (H_fd - H).norm() / H.norm();
+}
+}  // namespace
+
+TEST(DihedralAngle, KnownFoldAngles) {
+  for (double phi : {0.0, 1e-9, 1e-4, 0.3, 1.0, 2.0, 3.0, -0.7, -2.5}) {
+    V3 x[4];
+    folded_hinge(phi, x);
+    // x3 rising to the side n0 points to gives a negative angle (see dihedral_angle.hpp).
+    EXPECT_NEAR(dihedral_angle(x[0], x[1], x[2], x[3]), -phi, 1e-14) << phi;
+  }
+  // Scale and rigid motion do not change it.
+  V3 x[4];
+  folded_hinge(0.8, x);
+  const Eigen::Matrix3d R = some_rotation(1.1, {1, -2, 0.5});
+  for (auto& p : x) p = 0.01 * (R * p) + V3(1, 2, 3);
+  EXPECT_NEAR(dihedral_angle(x[0], x[1], x[2], x[3]), -0.8, 1e-13);
+}
+
+TEST(DihedralAngle, GradientAndHessianMatchCentralDifferencesAtRandomStates) {
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<double> u(-1, 1);
+  for (int trial = 0; trial < 200; ++trial) {
+    V3 x[4];
+    for (auto& p : x) p = V3(u(rng), u(rng), u(rng));
+    // Keep faces well shaped enough for differences with h = 1e-6 to be meaningful.
+    const double a0 = (x[1] - x[0]).cross(x[2] - x[0]).norm(), a1 = (x[0] - x[1]).cross(x[3] - x[1]).norm();
+    if (a0 < 0.1 || a1 < 0.1 || (x[1] - x[0]).norm() < 0.3) continue;
+    double ge, he;
+    dihedral_fd_errors(x, 1e-6, &ge, &he);
+    EXPECT_LT(ge, 1e-8) << trial;
+    EXPECT_LT(he, 1e-6) << trial;
+  }
+}
+
+TEST(DihedralAngle, GradientAndHessianExactAtAndNearFlat) {
+  for (double phi : {0.0, 1e-10, -1e-7, 1e-5, 1e-3, 3.0}) {
+    V3 x[4];
+    folded_hinge(phi, x);
+    double ge, he;
+    dihedral_fd_errors(x, 1e-6, &ge, &he);
+    EXPECT_LT(ge, 1e-8) << phi;
+    EXPECT_LT(he, 1e-6) << phi;
+  }
+  // At flat the gradient is the known one: d theta / d x2 = +-|e| n0 / |n0|^2, length 1 / height.
+  V3 x[4];
+  folded_hinge(0.0, x);
+  Vec12 g;
+  dihedral_angle(x[0], x[1], x[2], x[3], &g, nullptr);
+  EXPECT_NEAR(g.segment<3>(6).norm(), 1.0 / 0.8, 1e-13);  // height of x2 over the edge
+  EXPECT_NEAR(g.segment<3>(9).norm(), 1.0 / 1.0, 1e-13);  // height of x3
+  EXPECT_NEAR(g.segment<3>(6).head<2>().norm(), 0.0, 1e-14);  // normal to the sheet
+  // Translation invariance: the four vertex gradients sum to zero.
+  EXPECT_LT((g.segment<3>(0) + g.segment<3>(3) + g.segment<3>(6) + g.segment<3>(9)).norm(), 1e-13);
+}
+
+TEST(BendingEnergy, SingleHingeValueMatchesFormula) {
+  Sheet s = grid_sheet(1, 1, 0.01, 1e-3);  // two faces, one hinge along the diagonal
+  ASSERT_EQ(s.hinges.size(), 1u);
+  const Params p = material();
+  BendingEnergy E(s, p);
+  Eigen::VectorXd x = flatten(s.X_flat);
+  const Hinge& h = s.hinges[0];
+  // Lift v3 off the plane: theta from the same function, energy from the paper's formula.
+  x[3 * h.v3 + 2] += 0.004;
+  const double theta = dihedral_angle(x.segment<3>(3 * h.v0), x.segment<3>(3 * h.v1), x.segment<3>(3 * h.v2),
+                                      x.segment<3>(3 * h.v3));
+  const double l2 = 2e-4, As = 1e-4, hh = 1e-3;
+  const double k = p.youngs_modulus_pa * hh * hh * hh / (12 * (1 - 0.35 * 0.35)) * 3 * l2 / As;
+  EXPECT_NEAR(E.evaluate(x, nullptr, nullptr, false), k * theta * theta, 1e-12 * k * theta * theta);
+  // Hand-computed angle: the lifted corner of a square split along its diagonal.
+  const double height = std::sqrt(0.5) * 0.01;  // distance of v3 from the diagonal
+  EXPECT_NEAR(std::abs(theta), std::atan2(0.004, height), 1e-12);
+}
+
+TEST(BendingEnergy, GradientAndHessianMatchCentralDifferences) {
+  Sheet s = grid_sheet(3, 3, 0.01, 1e-3);
+  for (int f = 0; f < s.num_faces(); ++f) s.thickness[f] = 1e-3 * (0.8 + 0.03 * f);
+  for (int e = 0; e < static_cast<int>(s.hinges.size()); ++e) s.rest_angle[e] = 0.05 * ((e % 7) - 3);
+  BendingEnergy E(s, material());
+  for (unsigned seed = 1; seed <= 4; ++seed) {
+    const FdErrors err = finite_difference_errors(E, perturbed(s, 2e-3, seed), 1e-7);
+    EXPECT_LT(err.gradient, 1e-6) << seed;
+    EXPECT_LT(err.hessian, 1e-5) << seed;
+  }
+}
+
+TEST(BendingEnergy, FlatAndNearFlatStates) {
+  Sheet s = grid_sheet(3, 3, 0.01, 1e-3);
+  BendingEnergy E(s, material());
+  const Eigen::VectorXd flat = flatten(s.X_flat);
+  // Exactly flat, rest angles zero: no energy, no force, Hessian 2k g g^T (PSD, nonzero).
+  Eigen::VectorXd g = Eigen::VectorXd::Zero(flat.size());
+  EXPECT_EQ(E.evaluate(flat, &g, nullptr, false), 0.0);
+  EXPECT_EQ(g.norm(), 0.0);
+  const Eigen::MatrixXd H = dense_hessian(E, flat, false);
+  EXPECT_GT(H.norm(), 0.0);
+  Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(H);
+  EXPECT_GE(eig.eigenvalues()[0], -1e-12 * eig.eigenvalues().maxCoeff());
+  // Near flat: out-of-plane perturbations of 1e-7 m on a 1 cm mesh.
+  Eigen::VectorXd x = flat;
+  std::mt19937 rng(3);
+  std::uniform_real_distribution<double> u(-1e-7, 1e-7);
+  for (int v = 0; v < s.num_vertices(); ++v) x[3 * v + 2] += u(rng);
+  const FdErrors err = finite_difference_errors(E, x, 1e-9);
+  EXPECT_LT(err.gradient, 1e-6);
+  EXPECT_LT(err.hessian, 1e-5);
+}
+
+TEST(BendingEnergy, ZeroEnergyAndForceUnderRigidMotion) {
+  Sheet s = grid_sheet(3, 3, 0.01, 1e-3);
+  BendingEnergy E(s, material());
+  const Eigen::VectorXd y = perturbed(s, 2e-3, 9);
+  // Rest angles of the deformed state: rigid motions of it carry no energy.
+  for (int e = 0; e < static_cast<int>(s.hinges.size()); ++e) {
+    const Hinge& h = s.hinges[e];
+    s.rest_angle[e] = dihedral_angle(y.segment<3>(3 * h.v0), y.segment<3>(3 * h.v1), y.segment<3>(3 * h.v2),
+                                     y.segment<3>(3 * h.v3));
+  }
+  const Eigen::VectorXd ym = rigidly_moved(y, some_rotation(2.0, {0.3, 1, -1}), {0.5, 0.1, -2});
+  Eigen::VectorXd g = Eigen::VectorXd::Zero(y.size());
+  const double e = E.evaluate(ym, &g, nullptr, false);
+  s.rest_angle.setZero();
+  const double scale = E.evaluate(y, nullptr, nullptr, false);
+  EXPECT_LT(e, 1e-20 * scale + 1e-30);
+  EXPECT_LT(g.norm(), 1e-8 * gradient(E, y).norm());
+}
+
+TEST(BendingEnergy, ProjectedHingeHessianIsPsd) {
+  V3 x[4];
+  folded_hinge(0.6, x);
+  Mat12 H;
+  bending_hinge_energy(x[0], x[1], x[2], x[3], 0.1, 1.0, nullptr, &H);
+  Eigen::SelfAdjointEigenSolver<Mat12> before(H);
+  ASSERT_LT(before.eigenvalues()[0], -1e-6 * before.eigenvalues().maxCoeff());  // indefinite
+  Mat12 P = H;
+  EXPECT_TRUE(project_psd<12>(P));
+  Eigen::SelfAdjointEigenSolver<Mat12> after(P);
+  EXPECT_GE(after.eigenvalues()[0], -1e-12 * after.eigenvalues().maxCoeff());
+  // At the rest angle the block is 2k g g^T: PSD already, returned unchanged.
+  Mat12 R;
+  bending_hinge_energy(x[0], x[1], x[2], x[3], -0.6, 1.0, nullptr, &R);
+  Mat12 R2 = R;
+  EXPECT_FALSE(project_psd<12>(R2));
+  EXPECT_EQ(R2, R);
+}
