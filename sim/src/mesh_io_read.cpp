@@ -98,13 +98,18 @@ void read_materials(const aiScene& scene, const std::string& path, const LoadOpt
         if (it != texture_by_file.end()) {
           m.texture = it->second;
         } else {
-          try {
-            Image img = embedded ? image_from_embedded(*embedded, m.texture_file) : load_image(m.texture_file);
-            m.texture = static_cast<int>(mesh.textures.size());
-            mesh.textures.push_back(std::move(img));
-            texture_by_file[m.texture_file] = m.texture;
-          } catch (const Error& e) {
-            m.texture_error = e.what();
+          std::error_code ec;
+          if (!embedded && !fs::is_regular_file(m.texture_file, ec)) {
+            m.texture_error = "file not found: " + m.texture_file;
+          } else {
+            try {
+              Image img = embedded ? image_from_embedded(*embedded, m.texture_file) : load_image(m.texture_file);
+              m.texture = static_cast<int>(mesh.textures.size());
+              mesh.textures.push_back(std::move(img));
+              texture_by_file[m.texture_file] = m.texture;
+            } catch (const Error& e) {
+              m.texture_error = e.what();
+            }
           }
         }
       }
