@@ -45,7 +45,7 @@ TEST(PrintOutput, PngCarriesDpiAndPixels) {
     const std::string p = (d / "print.png").string();
     write_png_with_dpi(im, dpi, p);
     // pHYs stores whole pixels per metre: 300 dpi = 11811 px/m = 299.9994 dpi.
-    EXPECT_NEAR(read_png_dpi(p), dpi, 0.01);
+    EXPECT_NEAR(read_png_dpi(p), dpi, 0.013);  // within 0.5 px/m
     const Image back = load_image(p);
     ASSERT_EQ(back.width, 37);
     ASSERT_EQ(back.height, 21);

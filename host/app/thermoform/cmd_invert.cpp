@@ -1,0 +1,66 @@
+// thermoform invert: the print image for a formed sheet and its model (paper §3.4 step 2).
+#include <iostream>
+#include <memory>
+
+#include "tf/host/command.hpp"
+#include "tf/host/prepare_print.hpp"
+#include "tf/host/terminal_progress.hpp"
+#include "tf/sim/error.hpp"
+#include "tf/sim/mesh_io.hpp"
+
+namespace {
+
+struct InvertArgs {
+  std::string formed, model, out, pdf, registration, params, background = "#FFFFFF";
+  double dpi = 300;
+  bool mirror = false, no_marks = false, no_tags = false;
+  double max_gap_mm = 2.0;
+};
+
+tf::host::CommandRegistrar reg{
+    "invert", "Print image of MODEL for a formed sheet (FORMED.obj from `thermoform simulate`): PNG, PDF, tags",
+    [](CLI::App& cmd) -> tf::host::CommandRun {
+      auto a = std::make_shared<InvertArgs>();
+      cmd.add_option("--formed", a->formed, "FORMED.obj: formed sheet (mm) with the flat sheet position (mm) as UVs")->required();
+      cmd.add_option("--model", a->model, "the textured model, in the same coordinates as FORMED.obj (mm)")->required();
+      cmd.add_option("--out", a->out, "print.png to write (DPI stored in the file)")->required();
+      cmd.add_option("--dpi", a->dpi, "print resolution, dots per inch (default 300)");
+      cmd.add_flag("--mirror", a->mirror, "mirror left-right for transfer papers printed face down (default: not mirrored)");
+      cmd.add_option("--pdf", a->pdf, "also write a PDF page of the sheet's exact size (print at 100 %)");
+      cmd.add_option("--registration", a->registration, "also write registration.json (tag ids and centres in mm)");
+      cmd.add_option("--params", a->params, "PARAMS.json: sheet size and clamp overlap (default: the defaults)");
+      cmd.add_option("--background", a->background, "colour of the sheet where there is no model, #RRGGBB or R,G,B");
+      cmd.add_option("--max-gap-mm", a->max_gap_mm, "largest sheet-to-model distance that counts as contact (default 2)");
+      cmd.add_flag("--no-marks", a->no_marks, "leave out the clamp line and crop marks");
+      cmd.add_flag("--no-tags", a->no_tags, "leave out the registration tags");
+      return [a]() {
+        const tf::sim::Params params = a->params.empty() ? tf::sim::Params{} : tf::sim::load_params(a->params);
+        tf::host::PrintLayoutOptions o;
+        o.dpi = a->dpi;
+        o.mirror = a->mirror;
+        o.background_rgb = tf::host::parse_colour(a->background, "--background");
+        o.marks = !a->no_marks;
+        o.tags = !a->no_tags;
+        o.max_gap_mm = a->max_gap_mm;
+        tf::sim::LoadOptions lo;
+        lo.load_textures = false;
+        const tf::sim::Mesh formed = tf::sim::load_model(a->formed, lo);
+        const tf::sim::SheetCorrespondence sheet = tf::sim::correspondence_from_formed_mesh(formed);
+        const tf::sim::Mesh model = tf::sim::load_model(a->model);
+        tf::host::LaidOutPrint p;
+        {
+          tf::host::TerminalProgress bar;
+          p = tf::host::lay_out_print(sheet, model, params, o, bar.fn());
+          bar.finish();
+        }
+        tf::host::write_print_files(p, params, o, a->out, a->pdf, a->registration);
+        for (const auto& w : p.warnings) std::cerr << "warning: " << w << "\n";
+        const auto& g = p.print.geometry;
+        std::cout << "invert: " << g.width_px << " x " << g.height_px << " px at " << g.dpi << " DPI"
+                  << (o.mirror ? " (mirrored)" : "") << ", " << p.tags.size() << " tags, "
+                  << p.print.report.unreached_faces << " model faces not reached; wrote " << a->out << "\n";
+        return 0;
+      };
+    }};
+
+}  // namespace

@@ -1,0 +1,55 @@
+// thermoform prepare: everything for one textured model (paper §3.4): print, molds, formed
+// sheet, preview, thickness map, registration tags and a report.
+#include <iostream>
+#include <memory>
+
+#include "tf/host/command.hpp"
+#include "tf/host/prepare.hpp"
+#include "tf/host/terminal_progress.hpp"
+#include "tf/sim/error.hpp"
+
+namespace {
+
+struct PrepareArgs {
+  tf::host::PrepareOptions o;
+  double fit_mm = 0;
+  std::string background = "#FFFFFF";
+};
+
+tf::host::CommandRegistrar reg{
+    "prepare",
+    "Run the whole pipeline for MODEL: print.png/.pdf, mold-negative/positive.stl, formed.obj, preview.png, "
+    "thickness.png, registration.json, report.json",
+    [](CLI::App& cmd) -> tf::host::CommandRun {
+      auto a = std::make_shared<PrepareArgs>();
+      cmd.add_option("MODEL", a->o.model_path, "textured model (mm; OBJ+MTL, glTF, Collada, ...)")->required();
+      cmd.add_option("--out", a->o.out_dir, "output folder (created)")->required();
+      cmd.add_option("--params", a->o.params_path, "PARAMS.json (see `thermoform params`)");
+      cmd.add_option("--dpi", a->o.print.dpi, "print resolution, dots per inch (default 300)");
+      cmd.add_option("--triangles", a->o.triangles, "sheet triangles for the simulation (default 10000)");
+      cmd.add_option("--fit-mm", a->fit_mm, "scale the model so its largest horizontal extent is this many mm");
+      cmd.add_option("--up", a->o.up, "model axis that points up: z (default), y, x, -y, ...");
+      cmd.add_flag("--mirror", a->o.print.mirror, "mirror the print for transfer papers printed face down (default: not)");
+      cmd.add_option("--background", a->background, "print colour where there is no model, #RRGGBB or R,G,B");
+      cmd.add_option("--max-wall-time-s", a->o.max_wall_time_s, "simulation wall-time limit (0: none)");
+      cmd.add_flag("--vent-holes", a->o.mold.vent_holes, "drill vent holes into the positive mold");
+      return [a]() {
+        if (a->fit_mm > 0) a->o.fit_mm = a->fit_mm;
+        a->o.print.background_rgb = tf::host::parse_colour(a->background, "--background");
+        tf::host::PrepareResult r;
+        {
+          tf::host::TerminalProgress bar;
+          r = tf::host::run_prepare(a->o, bar.fn());
+          bar.finish();
+        }
+        for (const auto& w : r.warnings) std::cerr << "warning: " << w << "\n";
+        for (const auto& s : r.stages) std::cout << "  " << s.name << ": " << s.wall_time_s << " s\n";
+        std::cout << "prepare: minimum sheet thickness " << r.min_thickness_mm << " mm at flat ("
+                  << r.min_thickness_flat_mm.x() << ", " << r.min_thickness_flat_mm.y() << ") mm; wrote "
+                  << r.files.size() << " files to " << a->o.out_dir << "\n";
+        if (!r.mold_error.empty()) return 4;
+        return r.simulation_completed ? 0 : 3;
+      };
+    }};
+
+}  // namespace
