@@ -213,7 +213,7 @@ FormingResult simulate_forming(const Mesh& mold, const Params& params, const Sim
       x = x1;
       t += dt;
       ++rep.steps;
-      ctl.accepted(r.newton_iterations);
+      ctl.accepted(r.hessian_evaluations);
       dt_carry = ctl.dt;
       const int nfree = count_free();
       report(progress, ph.name, ph.duration_s > 0 ? (t - t_start) / ph.duration_s : 1.0,

@@ -185,13 +185,37 @@ StepResult BackwardEulerSolver::step(const Eigen::VectorXd& x_k, const Eigen::Ve
   Eigen::VectorXd g(n);
   Triplets trip;
   SpMat& H = assembly_->H;
+  bool force_fresh = false;
+  double last_stale_move = std::numeric_limits<double>::infinity();
   for (int it = 0; it < settings_.max_iterations; ++it) {
     r.newton_iterations = it + 1;
+    // A factorisation of an earlier iteration (or step, same dt and free set) is reused while
+    // it keeps descending fast: such an iteration needs only the gradient, no Hessian and no
+    // factorisation. It falls back to a fresh Hessian when the stale direction does not
+    // descend, needs a line search, or contracts by less than half.
+    bool stale = settings_.reuse_factorization && !force_fresh && factor_valid_ && factor_dt_ == dt &&
+                 factor_red_ == red;
+    force_fresh = false;
     auto t0 = Clock::now();
+    Eigen::VectorXd gr(m);
+    Eigen::VectorXd d;
+    if (stale) {
+      g.setZero();
+      for (const EnergyTerm* t : terms) t->evaluate(x, &g, nullptr, false);
+      for (Eigen::Index i = 0; i < n; ++i)
+        if (red[i] >= 0) gr[red[i]] = g[i] + mass_[i] * (x[i] - x_hat[i]) * inv_dt2;
+      timings_.assembly_s += seconds_since(t0);
+      t0 = Clock::now();
+      d = factorizer_->solve(-gr);
+      timings_.factorization_s += seconds_since(t0);
+      if (!(d.allFinite() && gr.dot(d) < 0)) stale = false;
+      t0 = Clock::now();
+    }
+    if (!stale) {
+    ++r.hessian_evaluations;
     g.setZero();
     trip.clear();
     for (const EnergyTerm* t : terms) t->evaluate(x, &g, &trip, true);
-    Eigen::VectorXd gr(m);
     for (Eigen::Index i = 0; i < n; ++i)
       if (red[i] >= 0) gr[red[i]] = g[i] + mass_[i] * (x[i] - x_hat[i]) * inv_dt2;
     assemble_reduced(trip, red, m, inv_dt2, H);
@@ -200,10 +224,10 @@ StepResult BackwardEulerSolver::step(const Eigen::VectorXd& x_k, const Eigen::Ve
     // Newton direction; shift the diagonal when the factorisation fails or the direction
     // does not descend (the element projection should make this rare).
     t0 = Clock::now();
-    Eigen::VectorXd d;
     double shift = 0;
     const double diag_scale = H.diagonal().cwiseAbs().maxCoeff();
     bool ok = false;
+    factor_valid_ = false;
     for (int attempt = 0; attempt < 12; ++attempt) {
       SpMat shifted;
       if (shift > 0) {
@@ -224,6 +248,11 @@ StepResult BackwardEulerSolver::step(const Eigen::VectorXd& x_k, const Eigen::Ve
       r.failure = "no descent direction even with a diagonal shift";
       return r;
     }
+    factor_valid_ = true;
+    factor_dt_ = dt;
+    factor_red_ = red;
+    last_stale_move = std::numeric_limits<double>::infinity();
+    }
     const double max_move = d.cwiseAbs().maxCoeff();
     // Backtracking line search on P (Armijo).
     t0 = Clock::now();
@@ -243,6 +272,9 @@ StepResult BackwardEulerSolver::step(const Eigen::VectorXd& x_k, const Eigen::Ve
       alpha *= 0.5;
     }
     timings_.line_search_s += seconds_since(t0);
+    if (stale && (!found || alpha < 1 || max_move > 0.5 * last_stale_move)) force_fresh = true;
+    if (stale) last_stale_move = max_move;
+    if (stale && !found) continue;  // retry this iteration with a fresh Hessian
     if (!found) {
       // At round-off level a step that cannot decrease P has converged.
       if (max_move < 10 * settings_.tolerance_m) {

@@ -128,30 +128,43 @@ TEST(Integrator, EigenAndCholmodGiveTheSameSteps) {
 TEST(Integrator, BackwardEulerDissipatesMechanicalEnergy) {
   // A sheet released from a stretched, lifted state, no gravity: kinetic + elastic energy must
   // never rise (backward Euler is dissipative; a sign error in inertia or gradient breaks it).
+  // Run with and without reusing factorisations across iterations and steps: same motion.
   SpringSheet s = small_sheet(200);
   const SpringTerm springs = SpringTerm::from_mesh(s.sheet.F, s.sheet.X_flat, 50);
-  BackwardEulerSolver solver(per_dof(s.mass));
-  Eigen::VectorXd x = s.x0, v = Eigen::VectorXd::Zero(x.size());
-  for (int i = 0; i < s.sheet.num_vertices(); ++i)
-    if (!s.fixed[i]) x[3 * i + 2] = 0.01 * std::cos(20 * x[3 * i]) * std::cos(20 * x[3 * i + 1]);
-  auto energy = [&](const Eigen::VectorXd& xx, const Eigen::VectorXd& vv) {
-    double ke = 0;
-    for (int i = 0; i < s.sheet.num_vertices(); ++i) ke += 0.5 * s.mass[i] * vv.segment<3>(3 * i).squaredNorm();
-    return ke + springs.evaluate(xx, nullptr, nullptr, false);
-  };
-  double E = energy(x, v);
-  for (int k = 0; k < 40; ++k) {
-    Eigen::VectorXd x1;
-    const StepResult r = solver.step(x, v, s.x0, s.fixed, 2e-3, {&springs}, &x1);
-    ASSERT_TRUE(r.converged) << r.failure;
-    v = (x1 - x) / 2e-3;
-    x = x1;
-    const double E1 = energy(x, v);
-    EXPECT_LE(E1, E * (1 + 1e-9)) << "step " << k;
-    E = E1;
+  std::vector<Eigen::VectorXd> ends;
+  for (bool reuse : {false, true}) {
+    NewtonSettings ns;
+    ns.reuse_factorization = reuse;
+    ns.tolerance_m = 1e-10;
+    BackwardEulerSolver solver(per_dof(s.mass), ns);
+    Eigen::VectorXd x = s.x0, v = Eigen::VectorXd::Zero(x.size());
+    for (int i = 0; i < s.sheet.num_vertices(); ++i)
+      if (!s.fixed[i]) x[3 * i + 2] = 0.01 * std::cos(20 * x[3 * i]) * std::cos(20 * x[3 * i + 1]);
+    auto energy = [&](const Eigen::VectorXd& xx, const Eigen::VectorXd& vv) {
+      double ke = 0;
+      for (int i = 0; i < s.sheet.num_vertices(); ++i) ke += 0.5 * s.mass[i] * vv.segment<3>(3 * i).squaredNorm();
+      return ke + springs.evaluate(xx, nullptr, nullptr, false);
+    };
+    double E = energy(x, v);
+    for (int k = 0; k < 40; ++k) {
+      Eigen::VectorXd x1;
+      const StepResult r = solver.step(x, v, s.x0, s.fixed, 2e-3, {&springs}, &x1);
+      ASSERT_TRUE(r.converged) << r.failure;
+      v = (x1 - x) / 2e-3;
+      x = x1;
+      const double E1 = energy(x, v);
+      EXPECT_LE(E1, E * (1 + 1e-9)) << "step " << k;
+      E = E1;
+    }
+    if (reuse) {
+      EXPECT_LT(solver.timings().factorizations, 40);  // fewer than one per step
+    } else {
+      EXPECT_GT(solver.timings().factorizations, 40);  // at least one per step
+    }
+    EXPECT_EQ(solver.timings().symbolic_analyses, 1);  // pattern unchanged: analysed once
+    ends.push_back(x);
   }
-  EXPECT_GT(solver.timings().factorizations, 40);
-  EXPECT_EQ(solver.timings().symbolic_analyses, 1);  // pattern unchanged: analysed once
+  EXPECT_LT((ends[0] - ends[1]).cwiseAbs().maxCoeff(), 1e-8);
 }
 
 TEST(Integrator, FailedNewtonHalvesTheStep) {

@@ -22,6 +22,8 @@ struct NewtonSettings {
   double tolerance_m = 1e-7;        // converged when no vertex moves more than this in one iteration
   int max_line_search_halvings = 40;
   LinearSolverKind solver = LinearSolverKind::kEigenLDLT;
+  // Reuse the last factorisation (same dt, same free set) while it descends fast; see step().
+  bool reuse_factorization = true;
 };
 
 // Where the wall time of the solver went (seconds, accumulated over all steps).
@@ -36,6 +38,7 @@ struct SolverTimings {
 struct StepResult {
   bool converged = false;
   int newton_iterations = 0;
+  int hessian_evaluations = 0;  // iterations that assembled and factorised a fresh Hessian
   std::string failure;          // why it did not converge ("" on success)
   double potential_start = 0;   // P at the initial guess (J)
   double potential_end = 0;     // P at the accepted end-of-step positions (J)
@@ -76,6 +79,9 @@ class BackwardEulerSolver {
   SolverTimings timings_;
   std::unique_ptr<Factorizer> factorizer_;
   std::unique_ptr<Assembly> assembly_;
+  bool factor_valid_ = false;  // factorizer_ holds a usable factorisation for factor_dt_, factor_red_
+  double factor_dt_ = 0;
+  std::vector<int> factor_red_;
 };
 
 // Adaptive step size: halved on a failed step, grown after easy ones, within [min, max].
