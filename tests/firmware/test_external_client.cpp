@@ -134,3 +134,65 @@ TEST(ExternalClient, MbpollReadsStateAndRunsACycle) {
   EXPECT_TRUE(WIFEXITED(st) && WEXITSTATUS(st) == 0) << run("cat " + log);
   std::filesystem::remove(log);
 }
+
+// The normal config path across processes: thermoform-hil serves the simulated machine's
+// field devices and I/O module (lines over Modbus too), thermoform-fw --config drives it;
+// mbpoll sees Ready, then the e-stop pressed on the simulated machine latches fault 1.
+TEST(ExternalClient, ControllerWithAConfigFileAgainstThermoformHil) {
+  const std::string hil_bin = std::string(TF_BINARY_DIR) + "/bin/thermoform-hil";
+  ASSERT_TRUE(std::filesystem::exists(hil_bin)) << hil_bin;
+  const std::string cfg = (std::filesystem::temp_directory_path() / ("tf_fw_cfg_" + std::to_string(::getpid()) + ".json")).string();
+  std::filesystem::remove(cfg);
+  FILE* hil = ::popen((hil_bin + " --modbus-tcp 127.0.0.1:0 --write-config " + cfg + " >/dev/null 2>&1").c_str(), "w");
+  ASSERT_NE(hil, nullptr);
+  for (int i = 0; i < 100 && !std::filesystem::exists(cfg); ++i) std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  std::this_thread::sleep_for(std::chrono::milliseconds(200));  // the file is complete once written
+  ASSERT_TRUE(std::filesystem::exists(cfg));
+  Mbpoll mb{free_port(), {}};
+  for (const auto& r : nlohmann::json::parse(run(kFw + " --print-register-map")))
+    mb.addr[r["name"].get<std::string>()] = r["address"].get<int>();
+  const pid_t pid = ::fork();
+  ASSERT_GE(pid, 0);
+  if (pid == 0) {
+    const std::string where = "127.0.0.1:" + std::to_string(mb.port);
+    ::execl(kFw.c_str(), kFw.c_str(), "--config", cfg.c_str(), "--modbus-tcp", where.c_str(), "--duration-s", "60",
+            static_cast<char*>(nullptr));
+    std::_Exit(127);
+  }
+  int state = -1;
+  for (int i = 0; i < 100 && state != 1; ++i) {
+    state = mb.read("state");
+    if (state != 1) std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  }
+  EXPECT_EQ(state, 1);  // thermoform-hil starts with a sheet clamped
+  std::fputs("estop on\n", hil);
+  std::fflush(hil);
+  int cause = -1;
+  for (int i = 0; i < 50 && cause != 1; ++i) {
+    cause = mb.read("fault_cause");
+    if (cause != 1) std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  }
+  EXPECT_EQ(cause, 1);
+  EXPECT_EQ(mb.read("state"), 11);
+  EXPECT_EQ(mb.write("command", 3), 0);  // reset while pressed: accepted as a command, refused by the core
+  std::this_thread::sleep_for(std::chrono::milliseconds(300));
+  EXPECT_EQ(mb.read("state"), 11);
+  std::fputs("estop off\n", hil);
+  std::fflush(hil);
+  std::this_thread::sleep_for(std::chrono::milliseconds(500));
+  EXPECT_EQ(mb.read("state"), 11);  // released: still latched, no restart
+  EXPECT_EQ(mb.write("command", 3), 0);
+  int after = -1;
+  for (int i = 0; i < 30 && after != 1; ++i) {
+    after = mb.read("state");
+    if (after != 1) std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  }
+  EXPECT_EQ(after, 1);  // reset: Idle, and on to Ready (sheet still clamped), not a cycle
+  ::kill(pid, SIGTERM);
+  int st = 0;
+  ::waitpid(pid, &st, 0);
+  EXPECT_TRUE(WIFEXITED(st) && WEXITSTATUS(st) == 0);
+  std::fputs("quit\n", hil);
+  ::pclose(hil);
+  std::filesystem::remove(cfg);
+}
