@@ -288,3 +288,30 @@ TEST(HilCycle, HeaterBurnoutFromTheControllerStatus) {
   EXPECT_EQ(r.out().fault_cause, FaultCause::kHeaterBurnout);
   EXPECT_EQ(r.out().fault_zone, 2);
 }
+
+TEST(HilCycle, SilentIoModuleAndGarbageFromTheDriveAreIoFailures) {
+  {
+    HilRig r(/*lines_over_modbus=*/true, quick_recipe());
+    r.sim->set_sheet_clamped(true);
+    ASSERT_TRUE(r.run_until(State::kReady, 2));
+    r.mb->post_command(Command::kStart);
+    ASSERT_TRUE(r.run_until(State::kHeat, 1));
+    r.sim->set_fault("device_silent:io_module");  // switches and outputs stop answering
+    ASSERT_TRUE(r.run_until(State::kFault, 10));
+    EXPECT_TRUE(r.out().fault_cause == FaultCause::kIoFailure) << fault_name(r.out().fault_cause);
+    EXPECT_TRUE(outputs_are_safe(r.out()));
+  }
+  {
+    HilRig r(false, quick_recipe());
+    r.sim->set_sheet_clamped(true);
+    ASSERT_TRUE(r.run_until(State::kReady, 2));
+    r.mb->post_command(Command::kStart);
+    ASSERT_TRUE(r.run_until(State::kHeat, 1));
+    r.sim->set_fault("device_garbage:platform_drive");
+    ASSERT_TRUE(r.run_until(State::kFault, 10));
+    // Corrupt answers are never taken as values or as acknowledgements: the drive's stop
+    // command (refreshed every second) fails first, an output write failure.
+    EXPECT_EQ(r.out().fault_cause, FaultCause::kIoFailure) << fault_name(r.out().fault_cause);
+    EXPECT_TRUE(outputs_are_safe(r.out()));
+  }
+}
