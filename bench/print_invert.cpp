@@ -9,6 +9,7 @@
 // a fine model: time, and the share of print pixels whose colour differs.
 #include <algorithm>
 #include <chrono>
+#include <ctime>
 #include <cmath>
 #include <cstdio>
 #include <string>
@@ -152,11 +153,13 @@ int main(int argc, char** argv) {
   const Mesh model = cap_model(224, 2048);
   InversionOptions o;
   o.dpi = 300;
-  std::vector<double> t;
+  std::vector<double> t, cpu;
   PrintImage p;
   for (int r = 0; r < runs; ++r) {
     const auto t0 = std::chrono::steady_clock::now();
+    const std::clock_t c0 = std::clock();
     p = invert_to_print(sheet, model, kW, kL, o);
+    cpu.push_back(double(std::clock() - c0) / CLOCKS_PER_SEC);
     t.push_back(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
   }
   std::printf("print_invert: %d model triangles, %d sheet triangles, %d x %d px at 300 DPI, %lld rays\n",
@@ -164,6 +167,9 @@ int main(int argc, char** argv) {
               p.geometry.height_px, p.report.rays);
   std::printf("print_invert: per-pixel inversion median %.3f s over %d runs (min %.3f, max %.3f)\n", median(t), runs,
               *std::min_element(t.begin(), t.end()), *std::max_element(t.begin(), t.end()));
+  std::printf("print_invert: per-pixel inversion median CPU time %.3f s (all threads; wall time is higher when "
+              "other processes load the machine)\n",
+              median(cpu));
 
   // Method comparison at 300 DPI: coarse (2K) and fine (100K) model triangles.
   for (int n : {32, 224}) {

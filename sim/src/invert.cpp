@@ -224,6 +224,10 @@ PrintImage invert_to_print(const SheetCorrespondence& sheet, const Mesh& model, 
   const detail::TriangleScene model_scene(model.V, model.F);
   const Vertices N = vertex_normals(sheet.formed_m, sheet.F);
   const double gap_m = opt.max_gap_mm * 1e-3;
+  // Rays from sheet points farther than max_gap from the model's bounding box cannot hit it:
+  // skip them (most of the sheet around a model lies flat on the platform).
+  const Bounds mb = bounds(model.V);
+  const Eigen::Vector3d box_lo = mb.min.array() - gap_m, box_hi = mb.max.array() + gap_m;
 
   // Sheet triangles in pixel coordinates, binned into row bands.
   const Eigen::Index nsv = sheet.flat_mm.rows();
@@ -259,6 +263,8 @@ PrintImage invert_to_print(const SheetCorrespondence& sheet, const Mesh& model, 
       const int y1 = std::min(row1 - 1, static_cast<int>(std::ceil(std::max({a.y(), b.y(), c.y()}))));
       const Eigen::Vector3d P0 = sheet.formed_m.row(i0), P1 = sheet.formed_m.row(i1), P2 = sheet.formed_m.row(i2);
       const Eigen::Vector3d N0 = N.row(i0), N1 = N.row(i1), N2 = N.row(i2);
+      const Eigen::Vector3d tlo = P0.cwiseMin(P1).cwiseMin(P2), thi = P0.cwiseMax(P1).cwiseMax(P2);
+      if ((tlo.array() > box_hi.array()).any() || (thi.array() < box_lo.array()).any()) continue;
       for (int y = y0; y <= y1; ++y) {
         const double py = y + 0.5;
         for (int x = x0; x <= x1; ++x) {
@@ -274,6 +280,7 @@ PrintImage invert_to_print(const SheetCorrespondence& sheet, const Mesh& model, 
           const double nn = n.norm();
           if (nn < 1e-12) continue;
           n /= nn;
+          if ((p.array() > box_hi.array()).any() || (p.array() < box_lo.array()).any()) continue;
           ++local_rays;
           const auto h = model_scene.intersect(p + gap_m * n, -n, 2 * gap_m);
           if (h.face < 0) continue;
