@@ -4,6 +4,7 @@
 
 #include <Eigen/Geometry>
 #include <Eigen/LU>
+#include <algorithm>
 #include <cmath>
 #include <sstream>
 
@@ -16,6 +17,7 @@ namespace tf::sim {
 namespace {
 
 constexpr double kMm = 1e-3;
+constexpr double kSnap = 1e-9;  // 1 nm: far below print resolution, far above double round-off
 
 std::string name_of(const Mesh& m) { return m.source_path.empty() ? std::string("model") : m.source_path; }
 
@@ -71,8 +73,19 @@ double top_view_area(const Mesh& m) {
   return a;
 }
 
-// The repaired solid, checked to stand on the platform with a flat base.
-Mesh placed_solid(const Mesh& model, const MoldOptions& o, MoldResult& r, const ProgressFn& progress) {
+// A boolean's result as input to the next boolean. Its new vertices are rounded to doubles,
+// which can leave a zero-area sliver or two coincident points (where an input edge passes
+// exactly through another's vertex, as on symmetric models); CGAL's corefinement can stall
+// on such input, so remove them first.
+Mesh clean_solid(const Mesh& m, const std::string& what) {
+  std::vector<std::string> ignored;
+  return prepare_solid(m, what + " (intermediate solid)", SolidRepairOptions{true, 1000}, ignored);
+}
+
+// The repaired solid, checked to stand on the platform with a flat base (cut flat when asked
+// or needed). `lowered` receives how far it was moved down (metres) to stand on z = 0.
+Mesh placed_solid(const Mesh& model, const MoldOptions& o, MoldResult& r, const ProgressFn& progress, double& lowered) {
+  lowered = 0;
   check_options(o);
   const std::string what = name_of(model);
   report(progress, "mold: checking the model", 0.0);
@@ -87,11 +100,42 @@ Mesh placed_solid(const Mesh& model, const MoldOptions& o, MoldResult& r, const 
   if (b.min.z() > tol) {
     r.warnings.push_back("the model floated " + mm(b.min.z(), 3) + " above the platform; moved down to z = 0");
     solid.V.col(2).array() -= b.min.z();
+    lowered += b.min.z();
   }
-  const double base = base_area(solid, tol);
+  // Base vertices within round-off of the platform go onto it exactly (see the cut below).
+  for (Eigen::Index i = 0; i < solid.V.rows(); ++i) {
+    if (std::abs(solid.V(i, 2)) <= kSnap) solid.V(i, 2) = 0.0;
+  }
+  double base = base_area(solid, tol);
+  const double height = b.max.z() - b.min.z();
+  double cut = o.base_cut_mm > 0 ? o.base_cut_mm * kMm : 0.0;
+  if (o.base_cut_mm < 0 && base <= 0) cut = std::max(0.5 * kMm, 0.02 * height);
+  if (cut > 0) {
+    if (cut >= height) {
+      throw Error(what + ": the base cut (" + mm(cut) + ") is not below the model's top (" + mm(height) +
+                  "); choose a smaller cut");
+    }
+    const Bounds sb = bounds(solid.V);
+    const Mesh below = make_box(Eigen::Vector3d(sb.min.x() - 1 * kMm, sb.min.y() - 1 * kMm, -1 * kMm),
+                                Eigen::Vector3d(sb.max.x() + 1 * kMm, sb.max.y() + 1 * kMm, cut));
+    solid = clean_solid(solid_difference(solid, below, progress, "mold: cutting the base flat"), what);
+    // The cut's new vertices were computed in doubles and sit within round-off of the plane:
+    // put them on it exactly, or the next boolean meets a base that is almost but not quite
+    // coplanar with the box's floor (CGAL's corefinement crawls through such near-degenerate
+    // configurations).
+    for (Eigen::Index i = 0; i < solid.V.rows(); ++i) {
+      if (std::abs(solid.V(i, 2) - cut) <= kSnap) solid.V(i, 2) = cut;
+    }
+    solid.V.col(2).array() -= cut;
+    lowered += cut;
+    r.warnings.push_back("cut the model flat " + mm(cut) + " above its lowest point (the slice below is not in the mold) "
+                         "so that it stands on the platform; choose the height with the base cut option (--cut-base-mm)");
+    base = base_area(solid, tol);
+  }
   if (base <= 0) {
     throw Error(what + ": no face of the model lies flat on the platform (z = 0), so the mold would have no opening "
-                       "to pour gypsum into and no joint with the base plate; cut the model flat at its base");
+                       "to pour gypsum into and no joint with the base plate; cut the model flat at its base "
+                       "(--cut-base-mm N)");
   }
   const double shadow = top_view_area(solid);
   if (base < 0.1 * shadow) {
@@ -101,6 +145,12 @@ Mesh placed_solid(const Mesh& model, const MoldOptions& o, MoldResult& r, const 
     r.warnings.push_back(m.str());
   }
   return solid;
+}
+
+Eigen::Matrix4d lowering(double dz) {
+  Eigen::Matrix4d T = Eigen::Matrix4d::Identity();
+  T(2, 3) = -dz;
+  return T;
 }
 
 }  // namespace
@@ -116,7 +166,8 @@ double enclosed_volume(const Mesh& mesh) {
 
 MoldResult make_negative_mold(const Mesh& model, const MoldOptions& o, const ProgressFn& progress) {
   MoldResult r;
-  const Mesh solid = placed_solid(model, o, r, progress);
+  double lowered = 0;
+  const Mesh solid = placed_solid(model, o, r, progress, lowered);
   const Bounds b = bounds(solid.V);
   const double wall = o.wall_thickness_mm * kMm;
   const double top = b.max.z() + o.base_thickness_mm * kMm;
@@ -134,6 +185,7 @@ MoldResult make_negative_mold(const Mesh& model, const MoldOptions& o, const Pro
     r.model_to_mold = T;
     mold = transformed(mold, T);
   }
+  r.model_to_mold = r.model_to_mold * lowering(lowered);
   if (o.wall_thickness_mm < 1.2) {
     r.warnings.push_back("walls under 1.2 mm (3 perimeters of a 0.4 mm nozzle) may leak or bulge under the gypsum");
   }
@@ -148,7 +200,8 @@ MoldResult make_negative_mold(const Mesh& model, const MoldOptions& o, const Pro
 
 MoldResult make_positive_mold(const Mesh& model, const MoldOptions& o, const ProgressFn& progress) {
   MoldResult r;
-  const Mesh solid = placed_solid(model, o, r, progress);
+  double lowered = 0;
+  const Mesh solid = placed_solid(model, o, r, progress, lowered);
   const Bounds b = bounds(solid.V);
   const double margin = o.margin_mm * kMm;
   const double base = o.base_thickness_mm * kMm;
@@ -156,6 +209,7 @@ MoldResult make_positive_mold(const Mesh& model, const MoldOptions& o, const Pro
   const Mesh plate = make_box(Eigen::Vector3d(b.min.x() - margin, b.min.y() - margin, -base),
                               Eigen::Vector3d(b.max.x() + margin, b.max.y() + margin, 0.0));
   Mesh mold = solid_union(solid, plate, progress, "mold: model plus base plate");
+  if (o.vent_holes) mold = clean_solid(mold, name_of(model));  // it goes into another boolean
   if (o.vent_holes) {
     report(progress, "mold: finding vent sites", 0.0);
     const double radius = 0.5 * o.vent_diameter_mm * kMm;
@@ -175,9 +229,9 @@ MoldResult make_positive_mold(const Mesh& model, const MoldOptions& o, const Pro
   }
   Eigen::Matrix4d T = Eigen::Matrix4d::Identity();
   T(2, 3) = base;  // the plate's underside on the print bed / the platform
-  r.model_to_mold = T;
+  r.model_to_mold = T * lowering(lowered);
   mold = transformed(mold, T);
-
+  for (VentHole& v : r.vents) v.low_point.z() += lowered;  // back in the caller's model coordinates
   r.volume_m3 = enclosed_volume(mold);
   r.mesh = std::move(mold);
   return r;

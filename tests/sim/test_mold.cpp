@@ -298,12 +298,15 @@ TEST(MoldInput, BadPlacementAndOptionsAreRefusedClearly) {
   } catch (const Error& e) {
     EXPECT_NE(std::string(e.what()).find("below the platform"), std::string::npos) << e.what();
   }
-  // A sphere touches the platform in no face: no pour opening.
+  // A sphere touches the platform in no face: no pour opening unless it is cut flat.
+  MoldOptions no_cut;
+  no_cut.base_cut_mm = 0;
   try {
-    make_negative_mold(make_uv_sphere({0, 0, 10 * mm}, 10 * mm, 8, 12));
+    make_negative_mold(make_uv_sphere({0, 0, 10 * mm}, 10 * mm, 8, 12), no_cut);
     FAIL();
   } catch (const Error& e) {
     EXPECT_NE(std::string(e.what()).find("flat"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("--cut-base-mm"), std::string::npos) << e.what();
   }
   MoldOptions o;
   o.wall_thickness_mm = 0;
@@ -317,4 +320,25 @@ TEST(MoldInput, BadPlacementAndOptionsAreRefusedClearly) {
   const MoldResult r = make_positive_mold(make_box({0, 0, 1 * mm}, {10 * mm, 10 * mm, 5 * mm}));
   ASSERT_FALSE(r.warnings.empty());
   EXPECT_NE(r.warnings.front().find("moved down"), std::string::npos);
+}
+
+TEST(NegativeMold, ModelWithoutAFlatBaseIsCutFlatAndTheCavityStillFits) {
+  // A sphere on the platform: cut 2 % of its height (0.4 mm) above its lowest point.
+  const double R = 10 * mm;
+  const Mesh sphere = make_uv_sphere({0, 0, R}, R, 16, 24);
+  const MoldResult r = make_negative_mold(sphere);
+  ASSERT_FALSE(r.warnings.empty());
+  EXPECT_NE(r.warnings.front().find("cut the model flat 0.50 mm"), std::string::npos) << r.warnings.front();
+  EXPECT_TRUE(edges_pair_up(r.mesh));
+  EXPECT_TRUE(is_closed_solid(r.mesh));
+  // model_to_mold includes the lowering: sphere points above the cut land on the mold surface.
+  double worst = 0;
+  for (Eigen::Index i = 0; i < sphere.V.rows(); ++i) {
+    const Eigen::Vector3d p = sphere.V.row(i);
+    if (p.z() < 1 * mm) continue;
+    worst = std::max(worst, distance_to_mesh(apply(r.model_to_mold, p), r.mesh));
+  }
+  EXPECT_LT(worst, 0.05 * mm);
+  // The mold's height: the sphere's height minus the cut, plus the base.
+  EXPECT_NEAR(bounds(r.mesh.V).max.z(), 2 * R - 0.5 * mm + 3 * mm, 1e-9);
 }

@@ -41,6 +41,12 @@ struct MoldOptions {
   double vent_grid_mm = 0.5;
   // Negative mold: turn it over so that the pour opening faces up (print orientation).
   bool flip_negative_for_printing = true;
+  // Models need a flat base on the platform (the pour opening, the joint with the plate).
+  // < 0: automatic: only a model without one (a duck touching the platform at its belly) is
+  // cut flat, 2 % of its height above its lowest point (at least 0.5 mm); 0: never cut
+  // (refuse such a model); > 0: always cut this much. The slice below the cut is removed and
+  // the rest lowered onto z = 0 (model_to_mold includes that shift) with a warning.
+  double base_cut_mm = -1;
   // Repair open / degenerate / self-intersecting models (true) or refuse them (false).
   bool repair = true;
   // Holes with at most this many border edges are filled during repair; larger ones refuse.

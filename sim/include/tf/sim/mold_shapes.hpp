@@ -23,11 +23,11 @@ Mesh make_cylinder(double cx, double cy, double radius, double z0, double z1, in
 // axis (r = 0) at the bottom to the axis at the top, r > 0 in between.
 Mesh make_revolved(const std::vector<std::pair<double, double>>& profile, int segments);
 
-// A sphere of `rings` latitude bands and `segments` longitudes (2 rings * segments faces near).
+// A sphere of `rings` latitude bands and `segments` longitudes: 2 (rings - 1) segments faces.
 Mesh make_uv_sphere(const Eigen::Vector3d& center, double radius, int rings, int segments);
 
 // A hemisphere dome of radius `radius` on z = 0 (flat base down), its surface modulated by
-// bumps of relative `amplitude`, about 4 * rings * segments triangles... see the .cpp.
+// bumps of relative `amplitude`; 2 * rings * segments triangles (the base a fan from the centre).
 Mesh make_bumpy_dome(double radius, double amplitude, int rings, int segments);
 
 // Square pyramid with base side `side` on z = 0 centred at the origin, apex at `height`.
