@@ -89,7 +89,7 @@ Result<void> LibmodbusSession::ensure_connected() {
     const int e = errno;
     const auto code = (!is_tcp_ && (e == ENOENT || e == ENODEV)) ? HalError::Code::kNotFound
                                                                   : HalError::Code::kDisconnected;
-    return make_error(code, "cannot connect to " + description_ + ": " + modbus_strerror(e));
+    return make_error(code, std::string("cannot connect (") + modbus_strerror(e) + ")");
   }
   connected_ = true;
   if (ever_connected_) ++stats_.reconnects;
