@@ -82,7 +82,7 @@ SheetFit check_sheet_fit(const Bounds& placed, const Params& params) {
     if (f.over_x_m > 0) m << " " << f.over_x_m * 1e3 << " mm too wide (x);";
     if (f.over_y_m > 0) m << " " << f.over_y_m * 1e3 << " mm too long (y);";
     if (f.over_z_m > 0) m << " " << f.over_z_m * 1e3 << " mm too tall (z);";
-    m << " --fit-mm " << std::floor(f.largest_fitting_horizontal_m * 1e4) / 10 << " or less would fit";
+    m << " --fit-mm " << std::floor(f.largest_fitting_horizontal_m * 1e4 + 1e-6) / 10 << " or less would fit";
     f.message = m.str();
   }
   return f;
