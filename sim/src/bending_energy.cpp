@@ -62,7 +62,7 @@ double evaluate_bending_hinges(const std::vector<Hinge>& hinges, const Eigen::Ve
         bending_hinge_energy(x.segment<3>(3 * h.v0), x.segment<3>(3 * h.v1), x.segment<3>(3 * h.v2),
                              x.segment<3>(3 * h.v3), rest_angle[e], stiffness[e], g, H);
     // 2k (g g^T + delta H_theta) is PSD when delta = 0 (energy 0); otherwise clamp.
-    if (H && project && energy > 0.0) project_psd<12>(*H);
+    if (H && project && energy > 0.0) project_psd_translation_invariant<12>(*H);
     return energy;
   };
   return detail::assemble_elements<12>(nh, vertices, kernel, grad, hess);

@@ -91,7 +91,7 @@ double evaluate_membrane_faces(const Faces& F, const Eigen::Matrix<double, Eigen
       Vec3 s;
       for (int k = 0; k < 3; ++k)
         s[k] = (x.segment<3>(3 * F(f, kEdgeTo[k])) - x.segment<3>(3 * F(f, kEdgeFrom[k]))).squaredNorm() - rest[k];
-      if ((Q * s).minCoeff() < 0.0) project_psd<9>(*H);
+      if ((Q * s).minCoeff() < 0.0) project_psd_translation_invariant<9>(*H);
     }
     return e;
   };

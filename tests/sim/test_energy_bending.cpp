@@ -190,10 +190,16 @@ TEST(BendingEnergy, ProjectedHingeHessianIsPsd) {
   EXPECT_TRUE(project_psd<12>(P));
   Eigen::SelfAdjointEigenSolver<Mat12> after(P);
   EXPECT_GE(after.eigenvalues()[0], -1e-12 * after.eigenvalues().maxCoeff());
+  // The translation-reduced projection used by the energies gives the same matrix.
+  Mat12 P2 = H;
+  EXPECT_TRUE(project_psd_translation_invariant<12>(P2));
+  EXPECT_LT((P2 - P).norm(), 1e-10 * P.norm());
   // At the rest angle the block is 2k g g^T: PSD already, returned unchanged.
   Mat12 R;
   bending_hinge_energy(x[0], x[1], x[2], x[3], -0.6, 1.0, nullptr, &R);
   Mat12 R2 = R;
   EXPECT_FALSE(project_psd<12>(R2));
+  EXPECT_EQ(R2, R);
+  EXPECT_FALSE(project_psd_translation_invariant<12>(R2));
   EXPECT_EQ(R2, R);
 }

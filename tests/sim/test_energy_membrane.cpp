@@ -115,6 +115,9 @@ TEST(PsdProjection, ProjectedMembraneHessianIsPsdAndPsdBlocksStayUnchanged) {
   // The positive part is kept: P - H is PSD (only negative directions were lifted) and the
   // eigenvectors with positive eigenvalues keep them.
   EXPECT_NEAR(after.eigenvalues().maxCoeff(), before.eigenvalues().maxCoeff(), 1e-9 * before.eigenvalues().maxCoeff());
+  Mat9 P2 = H;  // the translation-reduced projection the energy uses: the same matrix
+  EXPECT_TRUE(project_psd_translation_invariant<9>(P2));
+  EXPECT_LT((P2 - P).norm(), 1e-10 * P.norm());
   Eigen::SelfAdjointEigenSolver<Mat9> lift(P - H);
   EXPECT_GE(lift.eigenvalues()[0], -1e-9 * before.eigenvalues().maxCoeff());
   // Stretched: the block is PSD already and must come back bit for bit.
@@ -122,6 +125,8 @@ TEST(PsdProjection, ProjectedMembraneHessianIsPsdAndPsdBlocksStayUnchanged) {
   membrane_face_energy(x0, x1 * 1.2, x2 * 1.1, rest, Q, nullptr, &S);
   Mat9 S2 = S;
   EXPECT_FALSE(project_psd<9>(S2));
+  EXPECT_EQ(S2, S);
+  EXPECT_FALSE(project_psd_translation_invariant<9>(S2));
   EXPECT_EQ(S2, S);
 }
 
