@@ -73,13 +73,36 @@ double top_view_area(const Mesh& m) {
   return a;
 }
 
+// Repair can leave vertices no face uses (removed slivers); the booleans want every vertex
+// on the surface.
+Mesh without_unused_vertices(Mesh m) {
+  std::vector<int> map(static_cast<size_t>(m.V.rows()), -1);
+  int n = 0;
+  for (Eigen::Index f = 0; f < m.F.rows(); ++f) {
+    for (int k = 0; k < 3; ++k) {
+      int& idx = map[static_cast<size_t>(m.F(f, k))];
+      if (idx < 0) idx = n++;
+    }
+  }
+  if (n == m.V.rows()) return m;
+  Vertices V(n, 3);
+  for (size_t i = 0; i < map.size(); ++i) {
+    if (map[i] >= 0) V.row(map[i]) = m.V.row(static_cast<Eigen::Index>(i));
+  }
+  for (Eigen::Index f = 0; f < m.F.rows(); ++f) {
+    for (int k = 0; k < 3; ++k) m.F(f, k) = map[static_cast<size_t>(m.F(f, k))];
+  }
+  m.V = std::move(V);
+  return m;
+}
+
 // A boolean's result as input to the next boolean. Its new vertices are rounded to doubles,
 // which can leave a zero-area sliver or two coincident points (where an input edge passes
 // exactly through another's vertex, as on symmetric models); CGAL's corefinement can stall
 // on such input, so remove them first.
 Mesh clean_solid(const Mesh& m, const std::string& what) {
   std::vector<std::string> ignored;
-  return prepare_solid(m, what + " (intermediate solid)", SolidRepairOptions{true, 1000}, ignored);
+  return without_unused_vertices(prepare_solid(m, what + " (intermediate solid)", SolidRepairOptions{true, 1000}, ignored));
 }
 
 // The repaired solid, checked to stand on the platform with a flat base (cut flat when asked
@@ -89,7 +112,7 @@ Mesh placed_solid(const Mesh& model, const MoldOptions& o, MoldResult& r, const 
   check_options(o);
   const std::string what = name_of(model);
   report(progress, "mold: checking the model", 0.0);
-  Mesh solid = prepare_solid(model, what, SolidRepairOptions{o.repair, o.max_hole_edges}, r.repairs);
+  Mesh solid = without_unused_vertices(prepare_solid(model, what, SolidRepairOptions{o.repair, o.max_hole_edges}, r.repairs));
   report(progress, "mold: checking the model", 1.0);
   const Bounds b = bounds(solid.V);
   const double tol = 1e-6;  // 1 µm: float round-off of a file in millimetres

@@ -78,7 +78,8 @@ Soup to_soup(const Mesh& mesh, const std::string& what) {
 SM to_surface_mesh(const Mesh& mesh, const std::string& what) {
   Soup s = to_soup(mesh, what);
   if (!PMP::is_polygon_soup_a_polygon_mesh(s.polygons)) {
-    throw Error(what + ": internal mesh is not a manifold polygon mesh (a bug; please report it)");
+    // Pinched vertices (two parts touching at a point): give each fan its own copy.
+    PMP::orient_polygon_soup(s.points, s.polygons);
   }
   SM sm;
   PMP::polygon_soup_to_polygon_mesh(s.points, s.polygons, sm);
@@ -347,6 +348,11 @@ Mesh prepare_solid(const Mesh& mesh, const std::string& what, const SolidRepairO
     PMP::orient_to_bound_a_volume(sm);
     if (!PMP::does_bound_a_volume(sm)) refuse("the surface does not bound a volume", "fix the model in a modeller");
     repairs.push_back("reoriented faces so that the surface bounds a volume");
+  }
+  // Autorefinement can leave parts touching at a single vertex: split such vertices so that
+  // every vertex has one fan of faces (what the booleans and STL consumers expect).
+  if (const std::size_t pinched = PMP::duplicate_non_manifold_vertices(sm); pinched > 0) {
+    repairs.push_back("split " + std::to_string(pinched) + " vertices where parts touched at a point");
   }
   Mesh out = from_surface_mesh(sm);
   out.source_path = mesh.source_path;
