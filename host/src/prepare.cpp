@@ -2,6 +2,7 @@
 #include "tf/host/prepare.hpp"
 
 #include <chrono>
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
@@ -69,7 +70,15 @@ sim::Image render_preview(const sim::SheetCorrespondence& sheet, const sim::Prin
   o.ambient = 0.35;
   // From the operator's side (-y), 40 degrees above the sheet.
   const Eigen::Vector3d view_dir(0, std::cos(40 * M_PI / 180), -std::sin(40 * M_PI / 180));
-  o.camera = sim::frame_bounds(sim::bounds(sheet.formed_m), view_dir, {0, 0, 1}, true, double(w) / h, 30.0);
+  // Frame the sheet, not stray vertices: a partial simulation can leave a few vertices far away.
+  const double reach_m = 1e-3 * std::hypot(g.sheet_width_mm, g.sheet_length_mm);
+  sim::Vertices near(sheet.formed_m.rows(), 3);
+  Eigen::Index n = 0;
+  for (Eigen::Index i = 0; i < sheet.formed_m.rows(); ++i)
+    if (sheet.formed_m.row(i).cwiseAbs().maxCoeff() <= reach_m) near.row(n++) = sheet.formed_m.row(i);
+  near.conservativeResize(std::max<Eigen::Index>(n, 1), 3);
+  if (n == 0) near.setZero();
+  o.camera = sim::frame_bounds(sim::bounds(near), view_dir, {0, 0, 1}, true, double(w) / h, 30.0);
   return sim::render(rm, o).image;
 }
 
