@@ -13,6 +13,7 @@
 #include <filesystem>
 #include <fstream>
 #include <map>
+#include <unordered_map>
 #include <sstream>
 #include <vector>
 
@@ -129,14 +130,24 @@ PositionKey position_key(const std::array<double, 3>& x) {
   }
   return k;
 }
+struct PositionKeyHash {
+  size_t operator()(const PositionKey& k) const {
+    std::uint64_t h = 0x9e3779b97f4a7c15ull;
+    for (std::uint64_t v : k) h = (h ^ v) * 0xff51afd7ed558ccdull, h ^= h >> 32;
+    return static_cast<size_t>(h);
+  }
+};
 
 void read_geometry(const aiScene& scene, double unit_m, bool weld_positions, Mesh& mesh) {
   std::vector<std::array<double, 3>> positions;
   std::vector<std::array<double, 2>> uvs;
   std::vector<std::array<int, 3>> faces, face_uvs;
   std::vector<int> face_mat;
-  std::map<PositionKey, int> weld;
+  std::unordered_map<PositionKey, int, PositionKeyHash> weld;
   bool any_uv = false;
+  size_t corners = 0;
+  for (unsigned k = 0; k < scene.mNumMeshes; ++k) corners += scene.mMeshes[k]->mNumVertices;
+  weld.reserve(corners);
   for (unsigned k = 0; k < scene.mNumMeshes; ++k) {
     const aiMesh& am = *scene.mMeshes[k];
     std::vector<int> vmap(am.mNumVertices);
