@@ -261,3 +261,38 @@ TEST(Prepare, TextureThatFailsToLoadIsRefused) {
   }
   fs::remove_all(d);
 }
+
+TEST(Prepare, EndToEndOnATexturedBoxWritesEveryFile) {
+  const fs::path d = temp_dir("e2e");
+  {
+    // A 4 x 4 checker texture written through the project's PNG writer.
+    sim::Image t;
+    t.width = t.height = 4;
+    for (int i = 0; i < 16; ++i)
+      for (int k = 0; k < 3; ++k) t.rgb.push_back(((i / 4 + i % 4) % 2) ? 255 : 0);
+    sim::write_png_with_dpi(t, 72, (d / "skin.png").string());
+  }
+  write_box_obj(d / "box.obj", 60, 40, 20, "skin.png");
+  host::PrepareOptions o;
+  o.model_path = (d / "box.obj").string();
+  o.out_dir = (d / "out").string();
+  o.triangles = 1500;
+  o.print.dpi = 50;
+  o.preview_width_px = 320;
+  o.preview_height_px = 240;
+  const host::PrepareResult r = host::run_prepare(o);
+  for (const char* f : {"print.png", "print.pdf", "mold-negative.stl", "mold-positive.stl", "formed.obj", "preview.png",
+                        "thickness.png", "registration.json", "report.json"})
+    EXPECT_TRUE(fs::exists(d / "out" / f)) << f;
+  EXPECT_NEAR(sim::read_png_dpi((d / "out" / "print.png").string()), 50, 0.013);
+  const std::string rep = slurp(d / "out" / "report.json");
+  for (const char* key : {"\"stages\"", "\"simulate\"", "\"print\"", "\"min_thickness_mm\"", "\"min_thickness_at_flat_mm\"",
+                          "\"mirrored\": false", "\"warnings\""})
+    EXPECT_NE(rep.find(key), std::string::npos) << key;
+  // The sheet thins but stays positive, and the minimum lies on the sheet.
+  EXPECT_GT(r.min_thickness_mm, 0.0);
+  EXPECT_LT(r.min_thickness_mm, 1.0);
+  EXPECT_LE(std::abs(r.min_thickness_flat_mm.x()), 120.0);
+  EXPECT_EQ(r.stages.size(), 7u);
+  fs::remove_all(d);
+}
