@@ -119,17 +119,6 @@ Mesh make_bumpy_dome(double radius, double amplitude, int rings, int segments) {
   return m;
 }
 
-Mesh make_pyramid(double side, double height) {
-  const double h = 0.5 * side;
-  Mesh m;
-  m.V.resize(5, 3);
-  m.V << -h, -h, 0, h, -h, 0, h, h, 0, -h, h, 0, 0, 0, height;
-  m.F.resize(6, 3);
-  m.F << 0, 2, 1, 0, 3, 2,  // base, facing down
-      0, 1, 4, 1, 2, 4, 2, 3, 4, 3, 0, 4;
-  return m;
-}
-
 Mesh concatenate(const std::vector<Mesh>& parts) {
   Eigen::Index nv = 0, nf = 0;
   for (const Mesh& p : parts) {

@@ -14,6 +14,7 @@
 #include "tf/sim/error.hpp"
 #include "tf/sim/mold.hpp"
 #include "tf/sim/mold_boolean.hpp"
+#include "tf/sim/example_molds.hpp"
 #include "tf/sim/mold_shapes.hpp"
 
 using namespace tf::sim;
@@ -88,7 +89,7 @@ TEST(MoldShapes, VolumesOfBuiltSolidsMatchFormulas) {
   EXPECT_NEAR(enclosed_volume(make_box({0, 0, 0}, {1, 2, 3})), 6.0, 1e-12);
   // Equal-area 24-gon prism: exactly π r² h.
   EXPECT_NEAR(enclosed_volume(make_cylinder(0.3, -0.2, 0.5, 1.0, 3.0, 24, true)), std::numbers::pi * 0.25 * 2.0, 1e-12);
-  EXPECT_NEAR(enclosed_volume(make_pyramid(2.0, 3.0)), 4.0, 1e-12);
+  EXPECT_NEAR(enclosed_volume(make_pyramid_mold(2.0, 3.0)), 4.0, 1e-12);
   EXPECT_TRUE(edges_pair_up(make_uv_sphere({0, 0, 0}, 1.0, 8, 12)));
   EXPECT_TRUE(edges_pair_up(test_dome()));
 }
@@ -151,7 +152,7 @@ TEST(NegativeMold, ClosedWithTheModelsCavityAndBoxMinusModelVolume) {
 TEST(NegativeMold, CavityOpensAtTheBase) {
   // The pyramid's base square becomes a square hole in the box's floor: the mold's area at the
   // pour side equals the box's face minus the base.
-  const Mesh model = make_pyramid(20 * mm, 15 * mm);
+  const Mesh model = make_pyramid_mold(20 * mm, 15 * mm);
   MoldOptions o;
   o.flip_negative_for_printing = false;
   const MoldResult r = make_negative_mold(model, o);
@@ -207,7 +208,7 @@ TEST(PositiveMold, VentDrilledFromThePitFloorRemovesPiR2L) {
 TEST(PositiveMold, NoVentsWithoutPits) {
   MoldOptions o;
   o.vent_holes = true;
-  EXPECT_TRUE(make_positive_mold(make_pyramid(20 * mm, 10 * mm), o).vents.empty());
+  EXPECT_TRUE(make_positive_mold(make_pyramid_mold(20 * mm, 10 * mm), o).vents.empty());
   // A pit shallower than the threshold gets none either.
   o.vent_min_depth_mm = 3.0;
   EXPECT_TRUE(make_positive_mold(cup(15 * mm, 20 * mm, 6 * mm, 2 * mm, 32), o).vents.empty());
@@ -311,7 +312,7 @@ TEST(MoldInput, BadPlacementAndOptionsAreRefusedClearly) {
   MoldOptions o;
   o.wall_thickness_mm = 0;
   try {
-    make_negative_mold(make_pyramid(10 * mm, 5 * mm), o);
+    make_negative_mold(make_pyramid_mold(10 * mm, 5 * mm), o);
     FAIL();
   } catch (const Error& e) {
     EXPECT_NE(std::string(e.what()).find("--wall-mm"), std::string::npos) << e.what();

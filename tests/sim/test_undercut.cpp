@@ -10,6 +10,7 @@
 #include "tf/sim/error.hpp"
 #include "tf/sim/image_io.hpp"
 #include "tf/sim/mold.hpp"
+#include "tf/sim/example_molds.hpp"
 #include "tf/sim/mold_shapes.hpp"
 
 using namespace tf::sim;
@@ -45,7 +46,7 @@ TEST(Undercuts, MushroomReportsItsCapUndersideAndShadowedStem) {
 }
 
 TEST(Undercuts, PyramidHasNone) {
-  const UndercutReport r = find_undercuts(make_pyramid(30 * mm, 20 * mm));
+  const UndercutReport r = find_undercuts(make_pyramid_mold(30 * mm, 20 * mm));
   EXPECT_EQ(r.undercut_faces, 0);
   EXPECT_DOUBLE_EQ(r.undercut_area_mm2, 0.0);
   EXPECT_NEAR(r.base_area_mm2, 900.0, 1e-9);

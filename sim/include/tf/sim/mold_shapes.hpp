@@ -1,7 +1,7 @@
 #pragma once
 // Closed, outward-oriented solids built from parameters: the mold's box, base plate and vent
 // cylinders, and the shapes the mold tests and benchmark are made of (analytic volumes and
-// areas known). Positions in metres.
+// areas known; the pyramid is example_molds.hpp's make_pyramid_mold). Positions in metres.
 #include <Eigen/Core>
 #include <utility>
 #include <vector>
@@ -29,9 +29,6 @@ Mesh make_uv_sphere(const Eigen::Vector3d& center, double radius, int rings, int
 // A hemisphere dome of radius `radius` on z = 0 (flat base down), its surface modulated by
 // bumps of relative `amplitude`; 2 * rings * segments triangles (the base a fan from the centre).
 Mesh make_bumpy_dome(double radius, double amplitude, int rings, int segments);
-
-// Square pyramid with base side `side` on z = 0 centred at the origin, apex at `height`.
-Mesh make_pyramid(double side, double height);
 
 // Concatenates disjoint meshes (no welding).
 Mesh concatenate(const std::vector<Mesh>& parts);
