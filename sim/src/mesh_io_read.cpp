@@ -147,7 +147,7 @@ void read_geometry(const aiScene& scene, double unit_m, bool weld_positions, Mes
   bool any_uv = false;
   size_t corners = 0;
   for (unsigned k = 0; k < scene.mNumMeshes; ++k) corners += scene.mMeshes[k]->mNumVertices;
-  weld.reserve(corners);
+  if (weld_positions) weld.reserve(corners);
   for (unsigned k = 0; k < scene.mNumMeshes; ++k) {
     const aiMesh& am = *scene.mMeshes[k];
     std::vector<int> vmap(am.mNumVertices);
