@@ -1,7 +1,5 @@
 # tf::sim: meshes and their I/O, parameters, the forming simulation, print-image inversion,
 # mold generation. CGAL stays inside the mold translation units, OpenCV inside the image I/O.
-# libpng writes the print's DPI (pHYs chunk), which OpenCV's PNG writer cannot.
-find_package(PNG REQUIRED)
 tf_library(tf_sim
   PUBLIC Eigen3::Eigen spdlog::spdlog
   PRIVATE embree TBB::tbb CGAL::CGAL assimp::assimp nlohmann_json::nlohmann_json
