@@ -40,7 +40,12 @@ struct BackwardEulerSolver::Factorizer {
   bool factorize(const SpMat& A, SolverTimings& t) {
     if (!same_pattern(A)) {
       if (kind == LinearSolverKind::kEigenLDLT) ldlt.analyzePattern(A);
-      else cholmod.analyzePattern(A);
+      else {
+        // The not-positive-definite status is expected (the diagonal-shift fallback handles
+        // it): report only real errors on stderr (CHOLMOD's default level 3 prints warnings).
+        cholmod.cholmod().print = 1;
+        cholmod.analyzePattern(A);
+      }
       outer.assign(A.outerIndexPtr(), A.outerIndexPtr() + A.outerSize() + 1);
       inner.assign(A.innerIndexPtr(), A.innerIndexPtr() + A.nonZeros());
       analysed = true;
