@@ -41,9 +41,10 @@ struct BackwardEulerSolver::Factorizer {
     if (!same_pattern(A)) {
       if (kind == LinearSolverKind::kEigenLDLT) ldlt.analyzePattern(A);
       else {
-        // The not-positive-definite status is expected (the diagonal-shift fallback handles
-        // it): report only real errors on stderr (CHOLMOD's default level 3 prints warnings).
-        cholmod.cholmod().print = 1;
+        // A not-positive-definite matrix is expected (the diagonal-shift fallback handles it)
+        // and CHOLMOD reports it as an error on stderr at any print level above 0; every
+        // failure still reaches the solver through info() and is handled or reported there.
+        cholmod.cholmod().print = 0;
         cholmod.analyzePattern(A);
       }
       outer.assign(A.outerIndexPtr(), A.outerIndexPtr() + A.outerSize() + 1);
