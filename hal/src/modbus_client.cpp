@@ -81,82 +81,48 @@ std::string rtu_description(const ModbusRtuConfig& c) {
 
 }  // namespace
 
-// --- TCP ---------------------------------------------------------------------------------
-struct ModbusTcpClient::Impl {
-  ModbusTcpConfig config;
+// --- both transports ---------------------------------------------------------------------
+struct LibmodbusClient::Impl {
   LibmodbusSession session;
-  Impl(ModbusTcpConfig c, ModbusTiming t)
-      : config(std::move(c)),
-        session([this] { return modbus_new_tcp_pi(config.host.c_str(), std::to_string(config.port).c_str()); },
-                "tcp " + config.host + ":" + std::to_string(config.port), t, true) {}
 };
 
-ModbusTcpClient::ModbusTcpClient(ModbusTcpConfig config, ModbusTiming timing)
-    : impl_(std::make_unique<Impl>(std::move(config), timing)) {}
-ModbusTcpClient::~ModbusTcpClient() = default;
-Result<void> ModbusTcpClient::read_holding_registers(int u, std::uint16_t a, std::span<std::uint16_t> o, std::string_view w) {
+LibmodbusClient::LibmodbusClient(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
+LibmodbusClient::~LibmodbusClient() = default;
+Result<void> LibmodbusClient::read_holding_registers(int u, std::uint16_t a, std::span<std::uint16_t> o, std::string_view w) {
   return Ops{impl_->session}.read_regs(false, u, a, o, w);
 }
-Result<void> ModbusTcpClient::read_input_registers(int u, std::uint16_t a, std::span<std::uint16_t> o, std::string_view w) {
+Result<void> LibmodbusClient::read_input_registers(int u, std::uint16_t a, std::span<std::uint16_t> o, std::string_view w) {
   return Ops{impl_->session}.read_regs(true, u, a, o, w);
 }
-Result<void> ModbusTcpClient::read_coils(int u, std::uint16_t a, std::span<std::uint8_t> o, std::string_view w) {
+Result<void> LibmodbusClient::read_coils(int u, std::uint16_t a, std::span<std::uint8_t> o, std::string_view w) {
   return Ops{impl_->session}.read_bits(false, u, a, o, w);
 }
-Result<void> ModbusTcpClient::read_discrete_inputs(int u, std::uint16_t a, std::span<std::uint8_t> o, std::string_view w) {
+Result<void> LibmodbusClient::read_discrete_inputs(int u, std::uint16_t a, std::span<std::uint8_t> o, std::string_view w) {
   return Ops{impl_->session}.read_bits(true, u, a, o, w);
 }
-Result<void> ModbusTcpClient::write_register(int u, std::uint16_t a, std::uint16_t v, std::string_view w) {
+Result<void> LibmodbusClient::write_register(int u, std::uint16_t a, std::uint16_t v, std::string_view w) {
   return Ops{impl_->session}.write_reg(u, a, v, w);
 }
-Result<void> ModbusTcpClient::write_registers(int u, std::uint16_t a, std::span<const std::uint16_t> v, std::string_view w) {
+Result<void> LibmodbusClient::write_registers(int u, std::uint16_t a, std::span<const std::uint16_t> v, std::string_view w) {
   return Ops{impl_->session}.write_regs(u, a, v, w);
 }
-Result<void> ModbusTcpClient::write_coil(int u, std::uint16_t a, bool on, std::string_view w) {
+Result<void> LibmodbusClient::write_coil(int u, std::uint16_t a, bool on, std::string_view w) {
   return Ops{impl_->session}.write_bit(u, a, on, w);
 }
-std::string ModbusTcpClient::describe() const { return impl_->session.description(); }
-const ModbusStats& ModbusTcpClient::stats() const { return impl_->session.stats(); }
+std::string LibmodbusClient::describe() const { return impl_->session.description(); }
+const ModbusStats& LibmodbusClient::stats() const { return impl_->session.stats(); }
 
-// --- RTU ---------------------------------------------------------------------------------
-struct ModbusRtuClient::Impl {
-  ModbusRtuConfig config;
-  LibmodbusSession session;
-  Impl(ModbusRtuConfig c, ModbusTiming t)
-      : config(std::move(c)),
-        session(
-            [this]() -> modbus_t* {
-              return modbus_new_rtu(config.device.c_str(), config.baud, config.parity, config.data_bits,
-                                    config.stop_bits);
-            },
-            rtu_description(config), t, false) {}
-};
+// --- the transports differ only in how the libmodbus context is made ----------------------
+ModbusTcpClient::ModbusTcpClient(ModbusTcpConfig config, ModbusTiming timing)
+    : LibmodbusClient(std::unique_ptr<Impl>(new Impl{LibmodbusSession(
+          [c = config] { return modbus_new_tcp_pi(c.host.c_str(), std::to_string(c.port).c_str()); },
+          "tcp " + config.host + ":" + std::to_string(config.port), timing, true)})) {}
 
 ModbusRtuClient::ModbusRtuClient(ModbusRtuConfig config, ModbusTiming timing)
-    : impl_(std::make_unique<Impl>(std::move(config), timing)) {}
-ModbusRtuClient::~ModbusRtuClient() = default;
-Result<void> ModbusRtuClient::read_holding_registers(int u, std::uint16_t a, std::span<std::uint16_t> o, std::string_view w) {
-  return Ops{impl_->session}.read_regs(false, u, a, o, w);
-}
-Result<void> ModbusRtuClient::read_input_registers(int u, std::uint16_t a, std::span<std::uint16_t> o, std::string_view w) {
-  return Ops{impl_->session}.read_regs(true, u, a, o, w);
-}
-Result<void> ModbusRtuClient::read_coils(int u, std::uint16_t a, std::span<std::uint8_t> o, std::string_view w) {
-  return Ops{impl_->session}.read_bits(false, u, a, o, w);
-}
-Result<void> ModbusRtuClient::read_discrete_inputs(int u, std::uint16_t a, std::span<std::uint8_t> o, std::string_view w) {
-  return Ops{impl_->session}.read_bits(true, u, a, o, w);
-}
-Result<void> ModbusRtuClient::write_register(int u, std::uint16_t a, std::uint16_t v, std::string_view w) {
-  return Ops{impl_->session}.write_reg(u, a, v, w);
-}
-Result<void> ModbusRtuClient::write_registers(int u, std::uint16_t a, std::span<const std::uint16_t> v, std::string_view w) {
-  return Ops{impl_->session}.write_regs(u, a, v, w);
-}
-Result<void> ModbusRtuClient::write_coil(int u, std::uint16_t a, bool on, std::string_view w) {
-  return Ops{impl_->session}.write_bit(u, a, on, w);
-}
-std::string ModbusRtuClient::describe() const { return impl_->session.description(); }
-const ModbusStats& ModbusRtuClient::stats() const { return impl_->session.stats(); }
+    : LibmodbusClient(std::unique_ptr<Impl>(new Impl{LibmodbusSession(
+          [c = config]() -> modbus_t* {
+            return modbus_new_rtu(c.device.c_str(), c.baud, c.parity, c.data_bits, c.stop_bits);
+          },
+          rtu_description(config), timing, false)})) {}
 
 }  // namespace tf::hal

@@ -81,12 +81,12 @@ class ModbusClient {
 // libmodbus backends. Construction never touches the network or the port: the link is opened
 // on the first call and reopened after it broke, so a controller can start before its field
 // devices are powered.
-class ModbusTcpClient final : public ModbusClient {
+// What both transports share: the operations over one retry/reconnect session.
+class LibmodbusClient : public ModbusClient {
  public:
-  ModbusTcpClient(ModbusTcpConfig config, ModbusTiming timing = {});
-  ~ModbusTcpClient() override;
-  ModbusTcpClient(const ModbusTcpClient&) = delete;
-  ModbusTcpClient& operator=(const ModbusTcpClient&) = delete;
+  ~LibmodbusClient() override;
+  LibmodbusClient(const LibmodbusClient&) = delete;
+  LibmodbusClient& operator=(const LibmodbusClient&) = delete;
 
   Result<void> read_holding_registers(int, std::uint16_t, std::span<std::uint16_t>, std::string_view = {}) override;
   Result<void> read_input_registers(int, std::uint16_t, std::span<std::uint16_t>, std::string_view = {}) override;
@@ -98,31 +98,22 @@ class ModbusTcpClient final : public ModbusClient {
   std::string describe() const override;
   const ModbusStats& stats() const override;
 
- private:
+ protected:
   struct Impl;
+  explicit LibmodbusClient(std::unique_ptr<Impl> impl);
+
+ private:
   std::unique_ptr<Impl> impl_;
 };
 
-class ModbusRtuClient final : public ModbusClient {
+class ModbusTcpClient final : public LibmodbusClient {
+ public:
+  ModbusTcpClient(ModbusTcpConfig config, ModbusTiming timing = {});
+};
+
+class ModbusRtuClient final : public LibmodbusClient {
  public:
   ModbusRtuClient(ModbusRtuConfig config, ModbusTiming timing = {});
-  ~ModbusRtuClient() override;
-  ModbusRtuClient(const ModbusRtuClient&) = delete;
-  ModbusRtuClient& operator=(const ModbusRtuClient&) = delete;
-
-  Result<void> read_holding_registers(int, std::uint16_t, std::span<std::uint16_t>, std::string_view = {}) override;
-  Result<void> read_input_registers(int, std::uint16_t, std::span<std::uint16_t>, std::string_view = {}) override;
-  Result<void> read_coils(int, std::uint16_t, std::span<std::uint8_t>, std::string_view = {}) override;
-  Result<void> read_discrete_inputs(int, std::uint16_t, std::span<std::uint8_t>, std::string_view = {}) override;
-  Result<void> write_register(int, std::uint16_t, std::uint16_t, std::string_view = {}) override;
-  Result<void> write_registers(int, std::uint16_t, std::span<const std::uint16_t>, std::string_view = {}) override;
-  Result<void> write_coil(int, std::uint16_t, bool, std::string_view = {}) override;
-  std::string describe() const override;
-  const ModbusStats& stats() const override;
-
- private:
-  struct Impl;
-  std::unique_ptr<Impl> impl_;
 };
 
 }  // namespace tf::hal
