@@ -141,14 +141,15 @@ Mesh placed_solid(const Mesh& model, const MoldOptions& o, MoldResult& r, const 
     const Bounds sb = bounds(solid.V);
     const Mesh below = make_box(Eigen::Vector3d(sb.min.x() - 1 * kMm, sb.min.y() - 1 * kMm, -1 * kMm),
                                 Eigen::Vector3d(sb.max.x() + 1 * kMm, sb.max.y() + 1 * kMm, cut));
-    solid = clean_solid(solid_difference(solid, below, progress, "mold: cutting the base flat"), what);
+    solid = solid_difference(solid, below, progress, "mold: cutting the base flat");
     // The cut's new vertices were computed in doubles and sit within round-off of the plane:
     // put them on it exactly, or the next boolean meets a base that is almost but not quite
     // coplanar with the box's floor (CGAL's corefinement crawls through such near-degenerate
-    // configurations).
+    // configurations). Then check the result as a solid again (clean_solid), snapped as it is.
     for (Eigen::Index i = 0; i < solid.V.rows(); ++i) {
       if (std::abs(solid.V(i, 2) - cut) <= kSnap) solid.V(i, 2) = cut;
     }
+    solid = clean_solid(solid, what);
     solid.V.col(2).array() -= cut;
     lowered += cut;
     r.warnings.push_back("cut the model flat " + mm(cut) + " above its lowest point (the slice below is not in the mold) "

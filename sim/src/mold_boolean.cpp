@@ -22,8 +22,11 @@
 #include <CGAL/Polygon_mesh_processing/triangulate_hole.h>
 #include <CGAL/Surface_mesh.h>
 
+#include <algorithm>
 #include <array>
 #include <cmath>
+#include <limits>
+#include <map>
 #include <memory>
 #include <sstream>
 
@@ -204,6 +207,74 @@ Mesh run_boolean(const Mesh& a, const Mesh& b, BoolOp op, const ProgressFn& prog
   return from_surface_mesh(out);
 }
 
+// How far the copies of a pinch vertex are moved into their own part: far below print
+// resolution (and 1000 times above the float precision of a model file in millimetres at
+// 10 cm) yet far above the round-off of the booleans that follow, which must see the parts
+// apart.
+constexpr double kPinchSeparation = 1e-6;
+
+// Where parts of a surface touch at one point (two spheres pole to pole, or what
+// autorefinement leaves where a surface crossed itself, as on the Collada duck) the vertex is
+// non-manifold, or, once split by orient_polygon_soup or duplicate_non_manifold_vertices, two
+// vertices at the same position, which CGAL counts as a self-intersection and corefinement
+// refuses as input. This splits every non-manifold vertex and moves each vertex of a group at
+// one position by kPinchSeparation along its own fan's area-weighted normal, to the side away
+// from the other fans' rings and towards its own ring (decided geometrically, so the faces'
+// orientation, which may not be fixed yet, does not matter): the parts then no longer touch. The move is capped at 1/4 of
+// the fan's shortest edge so that it cannot fold a tiny triangle. Returns the number of
+// positions where parts touched.
+std::size_t separate_pinched_vertices(SM& sm) {
+  PMP::duplicate_non_manifold_vertices(sm);
+  std::map<std::array<double, 3>, std::vector<SM::Vertex_index>> at;
+  for (SM::Vertex_index v : sm.vertices()) {
+    const Point& p = sm.point(v);
+    at[{p.x(), p.y(), p.z()}].push_back(v);
+  }
+  std::size_t separated = 0;
+  for (const auto& [position, group] : at) {
+    if (group.size() < 2) continue;
+    ++separated;
+    const Point p = sm.point(group.front());
+    std::vector<K::Vector_3> normal;  // unit normal of each fan
+    std::vector<double> step;
+    std::vector<std::vector<Point>> ring;
+    for (SM::Vertex_index v : group) {
+      K::Vector_3 n(0, 0, 0);
+      double shortest = std::numeric_limits<double>::infinity();
+      ring.emplace_back();
+      for (SM::Halfedge_index h : CGAL::halfedges_around_target(sm.halfedge(v), sm)) {
+        const Point& a = sm.point(sm.source(h));
+        ring.back().push_back(a);
+        shortest = std::min(shortest, std::sqrt(CGAL::squared_distance(a, p)));
+        if (sm.is_border(h)) continue;
+        const Point& c = sm.point(sm.target(sm.next(h)));
+        n = n + CGAL::cross_product(p - a, c - a);  // twice the area times the unit normal
+      }
+      const double len = std::sqrt(n.squared_length());
+      normal.push_back(len > 0 ? n / len : K::Vector_3(0, 0, 0));
+      step.push_back(std::min(kPinchSeparation, 0.25 * shortest));
+    }
+    for (std::size_t i = 0; i < group.size(); ++i) {
+      // > 0: the other fans lie more on this fan's +normal side than its own ring does (a flat
+      // fan's own ring lies in its plane, a cone tip's ring towards its own part); move away.
+      double side = 0;
+      for (std::size_t j = 0; j < group.size(); ++j) {
+        const double w = j == i ? -1.0 : 1.0 / static_cast<double>(group.size() - 1);
+        for (const Point& q : ring[j]) side += w * (normal[i] * (q - p)) / static_cast<double>(ring[j].size());
+      }
+      // A tie (every fan flat in one plane): into the material of an outward-oriented solid.
+      const double sign = side >= 0 ? -1.0 : 1.0;
+      sm.point(group[i]) = p + normal[i] * (sign * step[i]);
+    }
+  }
+  return separated;
+}
+
+std::string pinch_repair_message(std::size_t n) {
+  return "separated the parts by " + std::to_string(static_cast<int>(std::lround(kPinchSeparation * 1e9))) +
+         " nm at " + std::to_string(n) + (n == 1 ? " point" : " points") + " where they touched";
+}
+
 }  // namespace
 
 std::string SolidDefects::summary() const {
@@ -324,6 +395,14 @@ Mesh prepare_solid(const Mesh& mesh, const std::string& what, const SolidRepairO
     if (!CGAL::is_closed(sm)) refuse("the surface is still open after repair", "close the holes in a modeller");
   }
 
+  std::size_t pinches = 0;
+  const auto separate_pinches = [&]() -> bool {
+    const std::size_t n = separate_pinched_vertices(sm);
+    if (n > 0 && !options.repair) refuse("parts of the surface touch at a single point", "separate or join them" + repair_hint);
+    pinches += n;
+    return n > 0;
+  };
+  separate_pinches();
   if (PMP::does_self_intersect<CGAL::Parallel_if_available_tag>(sm)) {
     if (!options.repair) refuse("the surface intersects itself", "remove the intersections in a modeller" + repair_hint);
     bool fixed = false;
@@ -334,6 +413,7 @@ Mesh prepare_solid(const Mesh& mesh, const std::string& what, const SolidRepairO
     }
     if (fixed) {
       sm.collect_garbage();
+      separate_pinches();
       fixed = CGAL::is_closed(sm) && !PMP::does_self_intersect<CGAL::Parallel_if_available_tag>(sm);
     }
     if (!fixed) {
@@ -349,10 +429,16 @@ Mesh prepare_solid(const Mesh& mesh, const std::string& what, const SolidRepairO
     if (!PMP::does_bound_a_volume(sm)) refuse("the surface does not bound a volume", "fix the model in a modeller");
     repairs.push_back("reoriented faces so that the surface bounds a volume");
   }
-  // Autorefinement can leave parts touching at a single vertex: split such vertices so that
-  // every vertex has one fan of faces (what the booleans and STL consumers expect).
-  if (const std::size_t pinched = PMP::duplicate_non_manifold_vertices(sm); pinched > 0) {
-    repairs.push_back("split " + std::to_string(pinched) + " vertices where parts touched at a point");
+  // Autorefinement can leave parts touching at a single vertex (it does on the Collada duck,
+  // where the surface crossed itself), and a reorientation can expose one. Separated pinches
+  // are checked again: what leaves here goes into corefinement, which requires a valid solid,
+  // so a repair step that did not do what it should is reported, not passed on.
+  const bool moved = separate_pinches();
+  if (pinches > 0) repairs.push_back(pinch_repair_message(pinches));
+  if (moved && (!CGAL::is_closed(sm) || PMP::does_self_intersect<CGAL::Parallel_if_available_tag>(sm) ||
+                !PMP::does_bound_a_volume(sm))) {
+    refuse("the repaired surface is still not a closed, non-intersecting solid",
+           "make the model one closed, non-intersecting surface (boolean union of its parts) in a modeller");
   }
   Mesh out = from_surface_mesh(sm);
   out.source_path = mesh.source_path;

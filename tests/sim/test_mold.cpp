@@ -6,6 +6,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <fstream>
 #include <cmath>
 #include <map>
 #include <numbers>
@@ -16,6 +17,8 @@
 #include "tf/sim/mold_boolean.hpp"
 #include "tf/sim/example_molds.hpp"
 #include "tf/sim/mold_shapes.hpp"
+#include "tf/sim/mesh_io.hpp"
+#include "tf/sim/placement.hpp"
 
 using namespace tf::sim;
 
@@ -342,4 +345,128 @@ TEST(NegativeMold, ModelWithoutAFlatBaseIsCutFlatAndTheCavityStillFits) {
   EXPECT_LT(worst, 0.05 * mm);
   // The mold's height: the sphere's height minus the cut, plus the base.
   EXPECT_NEAR(bounds(r.mesh.V).max.z(), 2 * R - 0.5 * mm + 3 * mm, 1e-9);
+}
+
+namespace {
+
+// A body with a pointed bottom (no flat base: the mold cuts it flat) and a flat top, and a
+// sphere standing on that top with its pole exactly on the inside of one top triangle. The
+// surface touches itself at that point: CGAL's autorefinement splits the triangle there and
+// leaves two vertices at one position (what it leaves on the Collada duck, where the surface
+// crosses itself), which every later self-intersection test and boolean trips over.
+Mesh body_with_a_sphere_touching_its_top(double R, Mesh* body_out = nullptr, Mesh* sphere_out = nullptr) {
+  Mesh body = make_revolved({{0, 0}, {0.6 * R, 0.2 * R}, {R, 0.8 * R}, {R, 2 * R}, {0, 2 * R}}, 12);
+  // (0.6 R, 0.1 R) lies inside the top fan's triangle between 0° and 30°, on no edge.
+  Mesh sphere = make_uv_sphere({0.6 * R, 0.1 * R, 2.5 * R}, 0.5 * R, 8, 16);
+  Eigen::Index pole = 0;
+  sphere.V.col(2).minCoeff(&pole);
+  sphere.V(pole, 2) = 2 * R;  // exactly in the top's plane
+  if (body_out) *body_out = body;
+  if (sphere_out) *sphere_out = sphere;
+  Mesh m = concatenate({body, sphere});
+  m.source_path = "touching.obj";
+  return m;
+}
+
+}  // namespace
+
+TEST(MoldRepair, PartsTouchingAtAPointAreSeparatedAndTheBaseCutStillWorks) {
+  const double R = 10 * mm;
+  Mesh body, sphere;
+  const Mesh model = body_with_a_sphere_touching_its_top(R, &body, &sphere);
+  EXPECT_TRUE(diagnose_solid(model).self_intersecting);
+
+  const MoldResult neg = make_negative_mold(model);
+  const MoldResult pos = make_positive_mold(model);
+  for (const MoldResult* r : {&neg, &pos}) {
+    EXPECT_TRUE(edges_pair_up(r->mesh));
+    EXPECT_TRUE(is_closed_solid(r->mesh));
+    bool separated = false;
+    for (const std::string& s : r->repairs) separated |= s.find("separated the parts") != std::string::npos;
+    EXPECT_TRUE(separated) << "repairs do not mention the touching point";
+    ASSERT_FALSE(r->warnings.empty());
+    EXPECT_NE(r->warnings.front().find("cut the model flat 0.60 mm"), std::string::npos) << r->warnings.front();
+  }
+  // Volumes against the parts': the body's pointed bottom is a 12-sided pyramid whose
+  // circumradius grows 3 mm per mm of height, so the slice cut off (height c) is 3 (3c)² c / 3.
+  const double c = 0.6 * mm;
+  const double model_volume = enclosed_volume(body) + enclosed_volume(sphere) - 9 * c * c * c;
+  const Bounds b = bounds(model.V);
+  const double box = (b.size().x() + 6 * mm) * (b.size().y() + 6 * mm) * (b.max.z() - c + 3 * mm);
+  EXPECT_NEAR(neg.volume_m3, box - model_volume, 1e-3 * (box - model_volume));
+  const double plate = (b.size().x() + 10 * mm) * (b.size().y() + 10 * mm) * 3 * mm;
+  EXPECT_NEAR(pos.volume_m3, model_volume + plate, 1e-3 * (model_volume + plate));
+  // The cavity is the model's surface, sphere and body, also next to where they touch.
+  double worst = 0;
+  for (Eigen::Index i = 0; i < model.V.rows(); ++i) {
+    const Eigen::Vector3d p = model.V.row(i);
+    if (p.z() < c + 0.1 * mm) continue;
+    worst = std::max(worst, distance_to_mesh(apply(neg.model_to_mold, p), neg.mesh));
+  }
+  EXPECT_LT(worst, 0.05 * mm);
+}
+
+TEST(MoldRepair, TwoSpheresSharingAPoleAreSeparated) {
+  // The same touch, already in the file: the upper sphere's pole is the lower one's.
+  const double R = 10 * mm;
+  const Mesh lower = make_uv_sphere({0, 0, R}, R, 12, 24);
+  Mesh upper = make_uv_sphere({0, 0, 2.5 * R}, 0.5 * R, 12, 24);
+  Eigen::Index pole = 0;
+  upper.V.col(2).minCoeff(&pole);
+  upper.V(pole, 2) = 2 * R;
+  const Mesh model = concatenate({lower, upper});
+  std::vector<std::string> repairs;
+  const Mesh solid = prepare_solid(model, "snowman.obj", SolidRepairOptions{}, repairs);
+  EXPECT_TRUE(is_closed_solid(solid));
+  // Each pole moves 1 µm into its sphere: its fan, a pyramid over the 24-gon of the first
+  // ring (circumradius r sin 15°), loses A δ / 3.
+  const auto polygon_area = [](double r) { return 12 * r * r * std::sin(2 * std::numbers::pi / 24); };
+  const double delta = 1e-6;
+  const double fans = (polygon_area(R * std::sin(std::numbers::pi / 12)) +
+                       polygon_area(0.5 * R * std::sin(std::numbers::pi / 12))) * delta / 3;
+  const double expected = enclosed_volume(lower) + enclosed_volume(upper) - fans;
+  EXPECT_NEAR(enclosed_volume(solid), expected, 1e-4 * fans);
+  // The two poles are apart now, each moved 1 µm into its own sphere.
+  std::vector<double> near_touch;
+  for (Eigen::Index i = 0; i < solid.V.rows(); ++i) {
+    const Eigen::Vector3d p = solid.V.row(i);
+    if (p.head<2>().norm() < 1e-9 && std::abs(p.z() - 2 * R) < 1e-5) near_touch.push_back(p.z() - 2 * R);
+  }
+  ASSERT_EQ(near_touch.size(), 2u);
+  std::sort(near_touch.begin(), near_touch.end());
+  EXPECT_NEAR(near_touch[0], -1e-6, 1e-9);
+  EXPECT_NEAR(near_touch[1], 1e-6, 1e-9);
+  // With repair off such a model is refused, naming it.
+  try {
+    prepare_solid(model, "snowman.obj", SolidRepairOptions{false, 200}, repairs);
+    FAIL() << "a model touching itself was accepted with repair off";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("snowman.obj"), std::string::npos) << e.what();
+  }
+}
+
+TEST(NegativeMold, TheColladaDuckIsMoldedBothWays) {
+  // Debian's assimp-testmodels duck: self-intersecting, no flat base (its belly is cut flat),
+  // and after repair its surface touches itself at two points.
+  const std::string duck = "/usr/share/assimp/models/Collada/duck.dae";
+  if (!std::ifstream(duck).good()) GTEST_SKIP() << duck << " is not installed (Debian package assimp-testmodels)";
+  Mesh model = load_model(duck);
+  PlacementOptions place;
+  place.up = "y";
+  place.fit_m = 120 * mm;
+  place_on_platform(model, place);
+  const MoldResult neg = make_negative_mold(model);
+  const MoldResult pos = make_positive_mold(model);
+  for (const MoldResult* r : {&neg, &pos}) {
+    EXPECT_TRUE(edges_pair_up(r->mesh));
+    EXPECT_TRUE(is_closed_solid(r->mesh));
+  }
+  // Negative + positive = box + plate - model + model: both booleans agree on the model.
+  const Bounds pb = bounds(pos.mesh.V);  // plate: footprint + 5 mm, 3 mm thick, under the model
+  const double plate = pb.size().x() * pb.size().y() * 3 * mm;
+  const double model_height = pb.size().z() - 3 * mm;
+  const double box = (pb.size().x() - 10 * mm + 6 * mm) * (pb.size().y() - 10 * mm + 6 * mm) * (model_height + 3 * mm);
+  EXPECT_NEAR(neg.volume_m3 + pos.volume_m3, box + plate, 1e-3 * (box + plate));
+  const UndercutReport u = find_undercuts(model);
+  EXPECT_GT(u.undercut_area_mm2, 0);  // its chin, tail and the belly's underside
 }
