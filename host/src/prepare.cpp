@@ -7,6 +7,7 @@
 #include <fstream>
 #include <nlohmann/json.hpp>
 
+#include "tf/host/prepare_placement.hpp"
 #include "tf/sim/error.hpp"
 #include "tf/sim/forming.hpp"
 #include "tf/sim/forming_output.hpp"
@@ -112,12 +113,13 @@ PrepareResult run_prepare(const PrepareOptions& o, const sim::ProgressFn& progre
   }
 
   // 2. Placement and the forming-area check (the forming area is inside the tag band).
+  sim::Placement pl;
   {
     Stopwatch sw(res.stages, "place");
     sim::PlacementOptions po;
     po.up = o.up;
     if (o.fit_mm) po.fit_m = *o.fit_mm * 1e-3;
-    const sim::Placement pl = sim::place_on_platform(model, po);
+    pl = sim::place_on_platform(model, po);
     const sim::SheetFit fit = sim::check_sheet_fit(pl.after, params);
     if (!fit.fits) throw sim::Error(o.model_path + ": " + fit.message);
     const vision::SheetRect fa =
@@ -132,9 +134,15 @@ PrepareResult run_prepare(const PrepareOptions& o, const sim::ProgressFn& progre
                        " mm: scale it with --fit-mm " + std::to_string(static_cast<int>(std::floor(largest))) +
                        " or use a larger sheet (sheet_width_mm / sheet_length_mm in --params)");
     }
+    nlohmann::json rotation = nlohmann::json::array();
+    for (int i = 0; i < 3; ++i) rotation.push_back({pl.rotation(i, 0), pl.rotation(i, 1), pl.rotation(i, 2)});
     report["placement"] = {{"scale", pl.scale},
                            {"size_mm", {size_mm.x(), size_mm.y(), size_mm.z()}},
-                           {"up_axis", o.up}};
+                           {"up_axis", o.up},
+                           {"fit_mm", o.fit_mm ? nlohmann::json(*o.fit_mm) : nlohmann::json(nullptr)},
+                           {"rotation", rotation},
+                           {"translation_mm", {pl.translation.x() * 1e3, pl.translation.y() * 1e3, pl.translation.z() * 1e3}},
+                           {"platform_from_model_file", "x_platform = scale * rotation * x_file + translation"}};
   }
 
   // 3. Molds (before the simulation: they are quick to fail). A model that cannot be molded
@@ -175,7 +183,10 @@ PrepareResult run_prepare(const PrepareOptions& o, const sim::ProgressFn& progre
     for (const auto& w : formed.warnings) res.warnings.push_back("simulation: " + w);
     if (!formed.completed)
       res.warnings.push_back("simulation stopped early (" + formed.termination + "): the print follows a partial result");
-    sim::write_formed_obj(formed, out("formed.obj"));
+    // formed.obj overlays the MODEL file (prepare_placement.hpp): back through the placement.
+    sim::FormingResult in_model_file = formed;
+    in_model_file.formed = to_model_file(pl, formed.formed);
+    sim::write_formed_obj(in_model_file, out("formed.obj"));
     wrote(out("formed.obj"));
     report["simulation"] = nlohmann::json::parse(sim::forming_report_json(formed, params, so, o.model_path));
   }

@@ -7,9 +7,10 @@
 #include <algorithm>
 #include <atomic>
 #include <chrono>
-#include <map>
 #include <cmath>
+#include <map>
 #include <sstream>
+#include <tuple>
 
 #include "invert_embree.hpp"
 #include "tf/sim/error.hpp"
@@ -114,19 +115,22 @@ SheetCorrespondence correspondence_from_formed_mesh(const Mesh& m) {
     throw Error(name + ": the formed sheet has no texture coordinates on every face; it must carry the flat sheet "
                 "position (mm) as UVs, as `thermoform simulate` writes it");
   SheetCorrespondence s;
-  std::map<std::pair<int, int>, int> ids;  // (position, uv) -> vertex
+  // Corners are one sheet vertex when they share the position and the flat position's value:
+  // loaders give every face corner its own texture coordinate index, and a sheet split into
+  // loose triangles would have face normals instead of the interpolated ones the rays follow.
+  std::map<std::tuple<int, double, double>, int> ids;  // (position, u, v) -> vertex
   std::vector<int> pos;
   std::vector<int> uv;
   s.F.resize(m.F.rows(), 3);
   for (Eigen::Index f = 0; f < m.F.rows(); ++f)
     for (int k = 0; k < 3; ++k) {
       if (m.FUV(f, k) < 0) throw Error(name + ": face " + std::to_string(f) + " has no texture coordinate (flat position)");
-      const auto key = std::make_pair(m.F(f, k), m.FUV(f, k));
+      const auto key = std::make_tuple(m.F(f, k), m.UV(m.FUV(f, k), 0), m.UV(m.FUV(f, k), 1));
       auto it = ids.find(key);
       if (it == ids.end()) {
         it = ids.emplace(key, static_cast<int>(pos.size())).first;
-        pos.push_back(key.first);
-        uv.push_back(key.second);
+        pos.push_back(m.F(f, k));
+        uv.push_back(m.FUV(f, k));
       }
       s.F(f, k) = it->second;
     }

@@ -356,3 +356,28 @@ TEST(Invert, InconsistentSheetIsAnError) {
                                m, kSheetW, kSheetL, bad),
                Error);
 }
+
+TEST(FormedObj, CornersWithOnePositionAndOneFlatPositionAreOneSheetVertex) {
+  // What a loader gives for FORMED.obj: one texture coordinate per face corner. Two triangles
+  // sharing an edge must share its two vertices (so the sheet's interpolated normals, which
+  // the rays follow, are those of the simulated sheet), while a corner at the same position
+  // with another flat position (a cut in the sheet) stays apart.
+  Mesh m;
+  m.V.resize(4, 3);
+  m.V << 0, 0, 0, 1, 0, 0, 0, 1, 0.5, 1, 1, 0;
+  m.F.resize(3, 3);
+  m.F << 0, 1, 2, 1, 3, 2, 2, 3, 0;
+  m.UV.resize(9, 2);
+  m.UV << 0, 0, 1, 0, 0, 1,   // face 0
+      1, 0, 1, 1, 0, 1,       // face 1: its corners 1 and 2 have face 0's flat positions
+      0, 1, 1, 1, 5, 5;       // face 2: vertex 0 with another flat position
+  m.FUV.resize(3, 3);
+  m.FUV << 0, 1, 2, 3, 4, 5, 6, 7, 8;
+  const SheetCorrespondence s = correspondence_from_formed_mesh(m);
+  EXPECT_EQ(s.formed_m.rows(), 5);
+  EXPECT_EQ(s.F(0, 1), s.F(1, 0));
+  EXPECT_EQ(s.F(0, 2), s.F(1, 2));
+  EXPECT_EQ(s.F(1, 1), s.F(2, 1));
+  EXPECT_NE(s.F(0, 0), s.F(2, 2));
+  EXPECT_EQ(s.flat_mm.row(s.F(2, 2)), Eigen::RowVector2d(5, 5));
+}

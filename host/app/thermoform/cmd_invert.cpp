@@ -3,10 +3,12 @@
 #include <memory>
 
 #include "tf/host/command.hpp"
+#include "tf/host/prepare_placement.hpp"
 #include "tf/host/prepare_print.hpp"
 #include "tf/host/terminal_progress.hpp"
 #include "tf/sim/error.hpp"
 #include "tf/sim/mesh_io.hpp"
+#include "tf/sim/placement.hpp"
 
 namespace {
 
@@ -15,6 +17,8 @@ struct InvertArgs {
   double dpi = 300;
   bool mirror = false, no_marks = false, no_tags = false;
   double max_gap_mm = 2.0;
+  std::string up = "z";
+  double fit_mm = 0;
 };
 
 tf::host::CommandRegistrar reg{
@@ -23,6 +27,12 @@ tf::host::CommandRegistrar reg{
       auto a = std::make_shared<InvertArgs>();
       cmd.add_option("--formed", a->formed, "FORMED.obj: formed sheet (mm) with the flat sheet position (mm) as UVs")->required();
       cmd.add_option("--model", a->model, "the textured model, in the same coordinates as FORMED.obj (mm)")->required();
+      cmd.add_option("--up", a->up,
+                     "model axis that points up, as given to `thermoform prepare` (default z); FORMED.obj gets "
+                     "the same placement");
+      cmd.add_option("--fit-mm", a->fit_mm,
+                     "as given to `thermoform prepare`: the model's largest horizontal extent in mm on the "
+                     "sheet (FORMED.obj from prepare is in MODEL's own coordinates and scale)");
       cmd.add_option("--out", a->out, "print.png to write (DPI stored in the file)")->required();
       cmd.add_option("--dpi", a->dpi, "print resolution, dots per inch (default 300)");
       cmd.add_flag("--mirror", a->mirror, "mirror left-right for transfer papers printed face down (default: not mirrored)");
@@ -42,15 +52,16 @@ tf::host::CommandRegistrar reg{
         o.marks = !a->no_marks;
         o.tags = !a->no_tags;
         o.max_gap_mm = a->max_gap_mm;
-        tf::sim::LoadOptions lo;
-        lo.load_textures = false;
-        const tf::sim::Mesh formed = tf::sim::load_model(a->formed, lo);
-        const tf::sim::SheetCorrespondence sheet = tf::sim::correspondence_from_formed_mesh(formed);
-        const tf::sim::Mesh model = tf::sim::load_model(a->model);
+        tf::sim::PlacementOptions place;
+        place.up = a->up;
+        if (a->fit_mm != 0) {
+          if (!(a->fit_mm > 0)) throw tf::sim::Error("--fit-mm must be a positive size in millimetres");
+          place.fit_m = a->fit_mm * 1e-3;
+        }
         tf::host::LaidOutPrint p;
         {
           tf::host::TerminalProgress bar;
-          p = tf::host::lay_out_print(sheet, model, params, o, bar.fn());
+          p = tf::host::invert_formed_file(a->formed, a->model, place, params, o, bar.fn());
           bar.finish();
         }
         tf::host::write_print_files(p, params, o, a->out, a->pdf, a->registration);
