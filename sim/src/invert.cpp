@@ -227,6 +227,12 @@ PrintImage invert_to_print(const SheetCorrespondence& sheet, const Mesh& model, 
 
   const detail::TriangleScene model_scene(model.V, model.F);
   const Vertices N = vertex_normals(sheet.formed_m, sheet.F);
+  // Outward (unnormalised) normals of the model faces: which side a ray meets a face from.
+  Vertices model_normal(model.F.rows(), 3);
+  for (Eigen::Index f = 0; f < model.F.rows(); ++f) {
+    const Eigen::Vector3d a = model.V.row(model.F(f, 0)), b = model.V.row(model.F(f, 1)), c = model.V.row(model.F(f, 2));
+    model_normal.row(f) = (b - a).cross(c - a).transpose();
+  }
   const double gap_m = opt.max_gap_mm * 1e-3;
   // Rays from sheet points farther than max_gap from the model's bounding box cannot hit it:
   // skip them (most of the sheet around a model lies flat on the platform).
@@ -269,6 +275,9 @@ PrintImage invert_to_print(const SheetCorrespondence& sheet, const Mesh& model, 
       const Eigen::Vector3d N0 = N.row(i0), N1 = N.row(i1), N2 = N.row(i2);
       const Eigen::Vector3d tlo = P0.cwiseMin(P1).cwiseMin(P2), thi = P0.cwiseMax(P1).cwiseMax(P2);
       if ((tlo.array() > box_hi.array()).any() || (thi.array() < box_lo.array()).any()) continue;
+      // How deep a point of this sheet triangle can lie inside the model: a triangle spanning
+      // a convex edge cuts the corner by at most its own size.
+      const double reach_m = std::max({gap_m, (P1 - P0).norm(), (P2 - P1).norm(), (P0 - P2).norm()});
       for (int y = y0; y <= y1; ++y) {
         const double py = y + 0.5;
         for (int x = x0; x <= x1; ++x) {
@@ -286,7 +295,18 @@ PrintImage invert_to_print(const SheetCorrespondence& sheet, const Mesh& model, 
           n /= nn;
           if ((p.array() > box_hi.array()).any() || (p.array() < box_lo.array()).any()) continue;
           ++local_rays;
-          const auto h = model_scene.intersect(p + gap_m * n, -n, 2 * gap_m);
+          auto h = model_scene.intersect(p + gap_m * n, -n, 2 * gap_m);
+          // A miss, or a hit from inside the model (a face seen from behind), means the sheet
+          // point lies deeper inside the model than max_gap: a coarse sheet triangle that
+          // spans a convex edge cuts the corner, where the real sheet wraps around it. The
+          // point then belongs to the surface the sheet's normal leaves the model through
+          // (a face seen from behind along +n). A point outside the model (the sheet bridging
+          // a concavity, lying on the platform) finds no such face and stays background.
+          if (h.face < 0 || model_normal.row(h.face).dot(n) < 0) {
+            const auto out = model_scene.intersect(p, n, reach_m);
+            ++local_rays;
+            h = out.face >= 0 && model_normal.row(out.face).dot(n) > 0 ? out : detail::TriangleScene::Hit{};
+          }
           if (h.face < 0) continue;
           const Eigen::Vector3d rgb = colour_of(model, look, h.face, h.b1, h.b2);
           for (int k = 0; k < 3; ++k)

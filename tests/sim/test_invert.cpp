@@ -381,3 +381,71 @@ TEST(FormedObj, CornersWithOnePositionAndOneFlatPositionAreOneSheetVertex) {
   EXPECT_NE(s.F(0, 0), s.F(2, 2));
   EXPECT_EQ(s.flat_mm.row(s.F(2, 2)), Eigen::RowVector2d(5, 5));
 }
+
+TEST(Invert, SheetCuttingAConvexEdgeStillPrintsUpToTheEdge) {
+  // A coarse sheet (8 mm grid) draped over a 40 x 60 x 20 mm box, a quarter millimetre above
+  // it: the triangles between the vertex on the top at x = 16 mm and the one on the wall at
+  // z = 16 mm cut the box's edge, their middle 2.7 mm inside the box, deeper than max_gap
+  // (2 mm). The real sheet wraps the edge there: those pixels print the top or the wall, and
+  // the platform beside the box (outside it) stays background.
+  Mesh box;
+  box.V.resize(8, 3);
+  for (int i = 0; i < 8; ++i)
+    box.V.row(i) << 1e-3 * ((i & 1) ? 20 : -20), 1e-3 * ((i & 2) ? 30 : -30), 1e-3 * ((i & 4) ? 20 : 0);
+  box.F.resize(12, 3);
+  const int q[6][4] = {{0, 2, 3, 1}, {4, 5, 7, 6}, {0, 1, 5, 4}, {2, 6, 7, 3}, {0, 4, 6, 2}, {1, 3, 7, 5}};
+  for (int k = 0; k < 6; ++k) {
+    box.F.row(2 * k) << q[k][0], q[k][1], q[k][2];
+    box.F.row(2 * k + 1) << q[k][0], q[k][2], q[k][3];
+  }
+  box.materials = {material("top", {1, 0, 0}, -1, ""), material("x walls", {0, 1, 0}, -1, ""),
+                   material("others", {0, 0, 1}, -1, "")};
+  box.face_material.resize(12);
+  for (int f = 0; f < 12; ++f) {
+    const Eigen::Vector3d a = box.V.row(box.F(f, 0)), b = box.V.row(box.F(f, 1)), c = box.V.row(box.F(f, 2));
+    const Eigen::Vector3d n = (b - a).cross(c - a);
+    box.face_material(f) = n.z() > 0 ? 0 : (std::abs(n.x()) > 0 ? 1 : 2);
+  }
+  box.source_path = "box.obj";
+  static constexpr double kOffset = 0.25;
+  const auto wrapped = [](const Eigen::Vector2d& flat) -> Eigen::Vector3d {
+    const double a = std::abs(flat.x()), s = flat.x() < 0 ? -1.0 : 1.0;
+    if (a <= 20) return {flat.x(), flat.y(), 20 + kOffset};                        // the top
+    if (a <= 40) return {s * (20 + kOffset), flat.y(), 20 - (a - 20)};             // the wall
+    return {s * (20 + kOffset + (a - 40)), flat.y(), kOffset};                     // the platform
+  };
+  const SheetCorrespondence sheet = sheet_grid(8.0, wrapped);
+  InversionOptions o;
+  o.dpi = 100;
+  const PrintImage p = invert_to_print(sheet, box, kSheetW, kSheetL, o);
+  int uncovered = 0, wrong = 0, printed_platform = 0, transitions_ok = 0, rows = 0;
+  for (double v = -20; v <= 20; v += 2.5) {
+    ++rows;
+    int last = 0;  // 0 red, 1 green along +u
+    bool monotone = true;
+    for (double u = 0.2; u <= 36; u += 0.2) {
+      const Eigen::Vector2d pc = p.geometry.pixel_of_mm({u, v});
+      const int col = static_cast<int>(std::floor(pc.x())), row = static_cast<int>(std::floor(pc.y()));
+      const size_t idx = static_cast<size_t>(row) * p.geometry.width_px + col;
+      if (!p.covered[idx]) {
+        ++uncovered;
+        continue;
+      }
+      const std::uint8_t* c = pixel(p, col, row);
+      const bool red = c[0] == 255 && c[1] == 0 && c[2] == 0, green = c[0] == 0 && c[1] == 255 && c[2] == 0;
+      if ((u < 15.8 && !red) || (u > 24.2 && !green) || (!red && !green)) ++wrong;
+      if (green) last = 1;
+      if (red && last == 1) monotone = false;
+    }
+    transitions_ok += monotone;
+    for (double u = 44; u <= 100; u += 1.0) {
+      const Eigen::Vector2d pc = p.geometry.pixel_of_mm({u, v});
+      printed_platform += p.covered[static_cast<size_t>(std::floor(pc.y())) * p.geometry.width_px +
+                                    static_cast<size_t>(std::floor(pc.x()))];
+    }
+  }
+  EXPECT_EQ(uncovered, 0) << "pixels left background where the sheet cuts the box's edge";
+  EXPECT_EQ(wrong, 0);
+  EXPECT_EQ(transitions_ok, rows) << "top and wall must meet once along each row";
+  EXPECT_EQ(printed_platform, 0);
+}
