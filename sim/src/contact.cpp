@@ -40,6 +40,7 @@ struct MoldContact::Impl {
   std::vector<Vertices> V;   // per geometry id
   std::vector<Faces> F;
   unsigned plate_geom = RTC_INVALID_GEOMETRY_ID;
+  unsigned wall_geom = RTC_INVALID_GEOMETRY_ID;
 
   void add(const Vertices& Vg, const Faces& Fg) {
     RTCGeometry g = rtcNewGeometry(device, RTC_GEOMETRY_TYPE_TRIANGLE);
@@ -92,7 +93,7 @@ struct MoldContact::Impl {
 };
 
 MoldContact::MoldContact(const Vertices& mold_V, const Faces& mold_F, const Eigen::Vector2d& plate_min,
-                         const Eigen::Vector2d& plate_max)
+                         const Eigen::Vector2d& plate_max, bool chamber_walls)
     : impl_(std::make_unique<Impl>()) {
   impl_->device = rtcNewDevice(nullptr);
   if (!impl_->device) throw Error("contact: Embree could not create a device (error " +
@@ -109,6 +110,24 @@ MoldContact::MoldContact(const Vertices& mold_V, const Faces& mold_F, const Eige
     Fp << 0, 1, 2, 0, 2, 3;
     impl_->add(P, Fp);
     impl_->plate_geom = static_cast<unsigned>(impl_->V.size() - 1);
+    if (chamber_walls) {
+      // Tall enough to stay walls over any lift: ten times the plate's larger side each way.
+      const double h = 10 * (plate_max - plate_min).maxCoeff();
+      const Eigen::Vector2d c[4] = {plate_min, {plate_max.x(), plate_min.y()}, plate_max, {plate_min.x(), plate_max.y()}};
+      Vertices Wv(8, 3);
+      for (int k = 0; k < 4; ++k) {
+        Wv.row(k) << c[k].x(), c[k].y(), -h;
+        Wv.row(4 + k) << c[k].x(), c[k].y(), h;
+      }
+      Faces Wf(8, 3);
+      for (int k = 0; k < 4; ++k) {
+        const int a = k, b = (k + 1) % 4;
+        Wf.row(2 * k) << a, b, 4 + b;
+        Wf.row(2 * k + 1) << a, 4 + b, 4 + a;
+      }
+      impl_->add(Wv, Wf);
+      impl_->wall_geom = static_cast<unsigned>(impl_->V.size() - 1);
+    }
   }
   rtcCommitScene(impl_->scene);
 }
@@ -135,6 +154,32 @@ double MoldContact::distance(const Eigen::Vector3d& p, double max_distance, Eige
   if (closest) *closest = st.closest;
   if (on_plate) *on_plate = st.geom == impl_->plate_geom;
   return st.best;
+}
+
+bool MoldContact::ray_hits(const Eigen::Vector3d& origin, const Eigen::Vector3d& direction,
+                           double max_distance) const {
+  const double len = direction.norm();
+  if (!(len > 0) || !std::isfinite(len)) return false;
+  const Eigen::Vector3d dir = direction / len;
+  RTCIntersectContext ctx;
+  rtcInitIntersectContext(&ctx);
+  RTCRayHit rh;
+  rh.ray.org_x = static_cast<float>(origin.x());
+  rh.ray.org_y = static_cast<float>(origin.y());
+  rh.ray.org_z = static_cast<float>(origin.z());
+  rh.ray.dir_x = static_cast<float>(dir.x());
+  rh.ray.dir_y = static_cast<float>(dir.y());
+  rh.ray.dir_z = static_cast<float>(dir.z());
+  rh.ray.tnear = 0;
+  rh.ray.tfar = static_cast<float>(max_distance);
+  rh.ray.mask = 0xFFFFFFFFu;
+  rh.ray.flags = 0;
+  rh.ray.time = 0;
+  rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
+  rh.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
+  rtcIntersect1(impl_->scene, &ctx, &rh);
+  // A wall first: the ray leaves the box before it meets the mold or the plate.
+  return rh.hit.geomID != RTC_INVALID_GEOMETRY_ID && rh.hit.geomID != impl_->wall_geom;
 }
 
 ContactHit MoldContact::first_contact(const Eigen::Vector3d& a, const Eigen::Vector3d& b, double offset) const {

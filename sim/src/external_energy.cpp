@@ -91,16 +91,30 @@ VacuumEnergy::VacuumEnergy(const Sheet& sheet, double pressure_pa, const Eigen::
   if (!std::isfinite(pressure_pa)) throw Error("vacuum: pressure is not a finite number");
 }
 
+void VacuumEnergy::set_active(std::vector<char> active, Eigen::VectorXd frozen) {
+  if (!active.empty() && (active.size() != static_cast<size_t>(sheet_.num_vertices()) ||
+                          frozen.size() != 3 * sheet_.num_vertices()))
+    throw Error("vacuum: the activity mask has " + std::to_string(active.size()) + " entries and " +
+                std::to_string(frozen.size()) + " frozen coordinates for " + std::to_string(sheet_.num_vertices()) +
+                " vertices");
+  active_ = std::move(active);
+  frozen_ = std::move(frozen);
+}
+
 double VacuumEnergy::evaluate(const Eigen::VectorXd& x, Eigen::VectorXd* grad, Triplets* hess, bool) const {
   check_size(x, sheet_.num_vertices(), grad, "vacuum");
   const Faces& F = sheet_.F;
   const double p6 = pressure_pa_ / 6.0;
   using Vec9 = Eigen::Matrix<double, 9, 1>;
   using Mat9 = Eigen::Matrix<double, 9, 9>;
+  const bool masked = !active_.empty();
+  auto on = [&](int v) { return !masked || active_[v]; };
+  auto corner = [&](int v) -> Eigen::Vector3d {
+    return (on(v) ? x.segment<3>(3 * v) : frozen_.segment<3>(3 * v)) - o_;
+  };
   auto vertices = [&](int f) { return std::array<int, 3>{F(f, 0), F(f, 1), F(f, 2)}; };
   auto kernel = [&](int f, Vec9* g, Mat9* H) {
-    const Eigen::Vector3d y0 = x.segment<3>(3 * F(f, 0)) - o_, y1 = x.segment<3>(3 * F(f, 1)) - o_,
-                          y2 = x.segment<3>(3 * F(f, 2)) - o_;
+    const Eigen::Vector3d y0 = corner(F(f, 0)), y1 = corner(F(f, 1)), y2 = corner(F(f, 2));
     if (g) *g << p6 * y1.cross(y2), p6 * y2.cross(y0), p6 * y0.cross(y1);
     if (H) {
       // d^2 (y0 . y1 x y2): block (0,1) = -[y2]x, (0,2) = [y1]x, (1,2) = -[y0]x, symmetric.
@@ -112,6 +126,15 @@ double VacuumEnergy::evaluate(const Eigen::VectorXd& x, Eigen::VectorXd* grad, T
       H->block<3, 3>(6, 0) = H->block<3, 3>(0, 6).transpose();
       H->block<3, 3>(6, 3) = H->block<3, 3>(3, 6).transpose();
     }
+    if (masked)  // an inactive corner is a constant of this term: no gradient, no Hessian rows
+      for (int c = 0; c < 3; ++c)
+        if (!on(F(f, c))) {
+          if (g) g->segment<3>(3 * c).setZero();
+          if (H) {
+            H->block<3, 9>(3 * c, 0).setZero();
+            H->block<9, 3>(0, 3 * c).setZero();
+          }
+        }
     return p6 * y0.dot(y1.cross(y2));
   };
   return detail::assemble_elements<9>(sheet_.num_faces(), vertices, kernel, grad, hess);

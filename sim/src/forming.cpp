@@ -1,5 +1,6 @@
 // simulate_forming: relaxation, raise and vacuum (paper §3.2 "Simulation stages") on the
 // backward-Euler solver, with sticky contact against the rising mold and its base plate.
+#include <Eigen/Geometry>
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -8,6 +9,7 @@
 #include <memory>
 #include <string>
 
+#include "tf/sim/admissible_step.hpp"
 #include "tf/sim/bending_energy.hpp"
 #include "tf/sim/contact.hpp"
 #include "tf/sim/error.hpp"
@@ -52,6 +54,38 @@ struct Phase {
   double dt_max;
 };
 
+// The vacuum pulls a free vertex only when the mold or the base plate lies on its vacuum
+// side, no farther than the chamber is deep (a ray from the vertex along -normal, the
+// direction the pressure pulls, meets them before a wall): the evacuated air is between the
+// sheet and the mold, and no gap between them is deeper than the chamber. A patch the
+// pressure would drive anywhere else is one that has turned over (passed through the sheet or the mold
+// between two glued rings, a web at an undercut): on the real machine the air there is on
+// the atmosphere side, and the constant pull on it, against a membrane that creeps without
+// limit, would blow it out of the machine. Clamped and glued vertices stay active (they are
+// prescribed; keeping them leaves every free vertex's ring closed).
+std::vector<char> vacuum_activity(const Sheet& sheet, const Eigen::VectorXd& x, const MoldContact& contact,
+                                  double lift, double reach, int* inactive_free) {
+  const int nv = sheet.num_vertices();
+  std::vector<Eigen::Vector3d> normal(nv, Eigen::Vector3d::Zero());
+  for (int f = 0; f < sheet.num_faces(); ++f) {
+    const Eigen::Vector3d a = x.segment<3>(3 * sheet.F(f, 0)), b = x.segment<3>(3 * sheet.F(f, 1)),
+                          c = x.segment<3>(3 * sheet.F(f, 2));
+    const Eigen::Vector3d n = (b - a).cross(c - a);
+    for (int k = 0; k < 3; ++k) normal[sheet.F(f, k)] += n;
+  }
+  std::vector<char> active(nv, 1);
+  *inactive_free = 0;
+  for (int v = 0; v < nv; ++v) {
+    if (sheet.state[v] != VertexState::kFree) continue;
+    const Eigen::Vector3d origin = x.segment<3>(3 * v) - Eigen::Vector3d(0, 0, lift);
+    if (!contact.ray_hits(origin, -normal[v], reach)) {
+      active[v] = 0;
+      ++*inactive_free;
+    }
+  }
+  return active;
+}
+
 }  // namespace
 
 FormingResult simulate_forming(const Mesh& mold, const Params& params, const SimulationOptions& options,
@@ -67,9 +101,11 @@ FormingResult simulate_forming(const Mesh& mold, const Params& params, const Sim
   res.flat_mm = sheet.X_flat.leftCols<2>() * 1e3;
   res.mold_to_sim = placed.translation;
 
-  // Base plate: the platform top around the mold, wider than the sheet.
-  const double W = params.sheet_width_mm * 1e-3, L = params.sheet_length_mm * 1e-3;
-  const MoldContact contact(placed.V, mold.F, Eigen::Vector2d(-W, -L), Eigen::Vector2d(W, L));
+  // Base plate: the platform top around the mold, filling the vacuum box, whose walls stand
+  // under the clamp frame's inner edge (the free sheet's border).
+  const Eigen::Vector2d box_half((params.sheet_width_mm - 2 * params.clamp_overlap_mm) * 0.5e-3,
+                                 (params.sheet_length_mm - 2 * params.clamp_overlap_mm) * 0.5e-3);
+  const MoldContact contact(placed.V, mold.F, -box_half, box_half, true);
 
   Eigen::VectorXd x = flatten(sheet.X_flat);
   for (int v = 0; v < nv; ++v) x[3 * v + 2] = z_clamp;
@@ -88,6 +124,7 @@ FormingResult simulate_forming(const Mesh& mold, const Params& params, const Sim
   const BendingEnergy bending(sheet, params);
   const GravityEnergy gravity(sheet, params);
   VacuumEnergy vacuum(sheet, params.vacuum_pressure_kpa * 1e3, Eigen::Vector3d::Zero());
+  AdmissibleStep admissible(sheet);
   std::unique_ptr<ViscousMembraneEnergy> visc_membrane;
   std::unique_ptr<ViscousBendingEnergy> visc_bending;
   const bool viscous = params.viscosity_s > 0;
@@ -108,6 +145,10 @@ FormingResult simulate_forming(const Mesh& mold, const Params& params, const Sim
     return std::min(lift, std::max(0.0, (t - raise_t0) * params.raise_speed_m_per_s));
   };
 
+  // How far a sheet vertex may look for the mold on its vacuum side (see vacuum_activity).
+  const double reach = z_clamp;
+  int inactive_free = 0;  // free vertices the vacuum does not pull in the current step
+  int held_free = 0;      // free vertices left when the vacuum had nothing more to pull
   auto count_free = [&] {
     int n = 0;
     for (auto s : sheet.state) n += s == VertexState::kFree;
@@ -130,6 +171,15 @@ FormingResult simulate_forming(const Mesh& mold, const Params& params, const Sim
     }
     while (t < t_end - 1e-12 && !stopped) {
       if (ph.stop_when_all_glued && count_free() == 0) break;
+      std::vector<char> vacuum_active;
+      if (ph.vacuum) {
+        vacuum_active = vacuum_activity(sheet, x, contact, mold_lift(t), reach, &inactive_free);
+        // Nothing left for the vacuum to pull: every free vertex is on a turned-over patch.
+        if (ph.stop_when_all_glued && inactive_free == count_free()) {
+          held_free = inactive_free;
+          break;
+        }
+      }
       if (options.max_wall_time_s > 0 && since(wall0) > options.max_wall_time_s) {
         res.termination = "stopped by the wall-time limit (" + fmt_time(options.max_wall_time_s) +
                           ") at t = " + fmt_time(t) + " in the " + ph.name + " phase";
@@ -155,7 +205,8 @@ FormingResult simulate_forming(const Mesh& mold, const Params& params, const Sim
         if (sheet.state[v] == VertexState::kGlued)
           x_presc.segment<3>(3 * v) = glued_at[v] + Eigen::Vector3d(0, 0, lift1);
       }
-      std::vector<const EnergyTerm*> terms{&membrane, &bending, &gravity};
+      admissible.reset(x);
+      std::vector<const EnergyTerm*> terms{&membrane, &bending, &gravity, &admissible};
       StepResult r;
       Eigen::VectorXd x1;
       try {
@@ -170,7 +221,10 @@ FormingResult simulate_forming(const Mesh& mold, const Params& params, const Sim
           terms.push_back(visc_membrane.get());
           terms.push_back(visc_bending.get());
         }
-        if (ph.vacuum) terms.push_back(&vacuum);
+        if (ph.vacuum) {
+          vacuum.set_active(std::move(vacuum_active), x);
+          terms.push_back(&vacuum);
+        }
         r = solver.step(x, vel, x_presc, fixed, dt, terms, &x1);
       } catch (const Error& e) {
         r.converged = false;
@@ -227,9 +281,28 @@ FormingResult simulate_forming(const Mesh& mold, const Params& params, const Sim
   if (!stopped) {
     const int nfree = count_free();
     res.completed = true;
-    res.termination = nfree == 0 ? "all free vertices glued"
-                                 : "vacuum_max_time_s reached with " + std::to_string(nfree) + " of " +
-                                       std::to_string(nv) + " vertices still free";
+    if (nfree == 0) {
+      res.termination = "all free vertices glued";
+    } else if (held_free > 0) {
+      res.termination = "all free vertices glued but " + std::to_string(held_free) +
+                        " on turned-over patches that the vacuum cannot pull onto the mold";
+      Eigen::Vector3d at = Eigen::Vector3d::Zero();
+      for (int v = 0; v < nv; ++v)
+        if (sheet.state[v] == VertexState::kFree) {
+          at = (x.segment<3>(3 * v) - Eigen::Vector3d(0, 0, mold_lift(t)) - placed.translation) * 1e3;
+          break;
+        }
+      char buf[256];
+      std::snprintf(buf, sizeof buf,
+                    "%d sheet vertices stayed free where the sheet folded over itself (a web at an undercut "
+                    "or a deep narrow gap), for example at (%.1f, %.1f, %.1f) mm in the mold's coordinates; "
+                    "the sheet there does not follow the mold",
+                    held_free, at.x(), at.y(), at.z());
+      res.warnings.push_back(buf);
+    } else {
+      res.termination = "vacuum_max_time_s reached with " + std::to_string(nfree) + " of " + std::to_string(nv) +
+                        " vertices still free";
+    }
   }
   // Back into the MOLD file's coordinates: undo the lift and the placement.
   const double lift_end = mold_lift(t);

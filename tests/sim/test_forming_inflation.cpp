@@ -19,18 +19,11 @@
 namespace tf::sim {
 namespace {
 
-// Static pole deflection of a disc of radius a clamped at r >= a in a square lattice.
-double pole_height(double pressure_pa, double a, int triangles, const Params& p) {
-  Params q = p;
-  q.sheet_width_mm = q.sheet_length_mm = 2 * a * 1e3 + 10;
-  q.clamp_overlap_mm = 0;
-  Sheet s = make_sheet(q, triangles);
+// Static deflection (largest sag, m) of a sheet whose `fixed` vertices are held flat, under a
+// uniform pressure: membrane and vacuum terms only.
+double static_sag(Sheet s, const std::vector<bool>& fixed, double pressure_pa, const Params& q) {
   const int n = s.num_vertices();
-  std::vector<bool> fixed(n);
-  for (int v = 0; v < n; ++v) {
-    fixed[v] = s.X_flat.row(v).head<2>().norm() >= a - 1e-12;
-    s.state[v] = fixed[v] ? VertexState::kClamped : VertexState::kFree;
-  }
+  for (int v = 0; v < n; ++v) s.state[v] = fixed[v] ? VertexState::kClamped : VertexState::kFree;
   const MembraneEnergy membrane(s, q);
   const VacuumEnergy vacuum(s, pressure_pa, Eigen::Vector3d(0, 0, -1));
   const Eigen::VectorXd m = lumped_masses(s, q);
@@ -40,7 +33,7 @@ double pole_height(double pressure_pa, double a, int triangles, const Params& p)
   ns.tolerance_m = 1e-9;
   ns.max_iterations = 60;
   BackwardEulerSolver solver(md, ns);
-  Eigen::VectorXd x = flatten(s.X_flat), v = Eigen::VectorXd::Zero(x.size());
+  Eigen::VectorXd x = flatten(s.X_flat);
   const Eigen::VectorXd x0 = x;
   // Quasi-static: backward Euler with growing steps until nothing moves (the inertia of
   // large steps vanishes, so the end state is the static equilibrium).
@@ -62,6 +55,17 @@ double pole_height(double pressure_pa, double a, int triangles, const Params& p)
   return H;
 }
 
+// Static pole deflection of a disc of radius a clamped at r >= a in a square lattice.
+double pole_height(double pressure_pa, double a, int triangles, const Params& p) {
+  Params q = p;
+  q.sheet_width_mm = q.sheet_length_mm = 2 * a * 1e3 + 10;
+  q.clamp_overlap_mm = 0;
+  const Sheet s = make_sheet(q, triangles);
+  std::vector<bool> fixed(s.num_vertices());
+  for (int v = 0; v < s.num_vertices(); ++v) fixed[v] = s.X_flat.row(v).head<2>().norm() >= a - 1e-12;
+  return static_sag(s, fixed, pressure_pa, q);
+}
+
 double membrane_estimate_pressure(double H, double a, const Params& p) {
   const double Y = p.youngs_modulus_pa, h0 = p.sheet_thickness_mm * 1e-3, nu = p.poisson_ratio;
   return 2 * Y * h0 * H * H * H / ((1 - nu) * a * a * (a * a + H * H));
@@ -78,6 +82,34 @@ TEST(FormingInflation, PoleHeightMatchesTheMembraneEstimate) {
                 H * 1e3, H_target * 1e3, 100 * (H / H_target - 1));
     EXPECT_NEAR(H / H_target, 1.0, 0.1);
   }
+}
+
+}  // namespace
+}  // namespace tf::sim
+
+namespace tf::sim {
+namespace {
+
+// Mesh refinement: the sag of a square sheet clamped on its border (the lattice's border is
+// exactly the square, so only the interior is refined) under one pressure, on 500, 2000 and
+// 8000 triangles (each halves the edge length). A consistent discretisation converges: each
+// refinement changes the sag by less than the one before, and the finest two agree to 0.5 % (measured: 0.05 %).
+TEST(FormingInflation, SagConvergesAsTheMeshIsRefined) {
+  Params p;
+  p.sheet_width_mm = p.sheet_length_mm = 100;
+  p.clamp_overlap_mm = 0;
+  const double pressure = 2000;
+  std::vector<double> sag;
+  for (int triangles : {500, 2000, 8000}) {
+    const Sheet s = make_sheet(p, triangles);
+    std::vector<bool> fixed(s.num_vertices());
+    for (int v = 0; v < s.num_vertices(); ++v) fixed[v] = s.state[v] == VertexState::kClamped;
+    sag.push_back(static_sag(s, fixed, pressure, p));
+  }
+  std::printf("sag at 500 / 2000 / 8000 triangles: %.4f / %.4f / %.4f mm\n", sag[0] * 1e3, sag[1] * 1e3,
+              sag[2] * 1e3);
+  EXPECT_LT(std::abs(sag[2] - sag[1]), std::abs(sag[1] - sag[0]));
+  EXPECT_LT(std::abs(sag[2] - sag[1]), 0.005 * sag[2]);
 }
 
 }  // namespace

@@ -24,8 +24,12 @@ class MoldContact {
  public:
   // mold_V / mold_F: the placed mold (metres, any closed or open triangle mesh). The base
   // plate: the rectangle [plate_min, plate_max] in the plane z = 0 (no plate if empty).
+  // chamber_walls: the vacuum box's four vertical walls stand on the plate's edges (the
+  // platform fills the box). They are vertical and tall, so they are the same surfaces in
+  // the rising mold's frame as in the machine's; a sheet vertex that reaches one sticks to
+  // it, and no part of the sheet can leave the box except through its open top.
   MoldContact(const Vertices& mold_V, const Faces& mold_F, const Eigen::Vector2d& plate_min,
-              const Eigen::Vector2d& plate_max);
+              const Eigen::Vector2d& plate_max, bool chamber_walls = false);
   ~MoldContact();
   MoldContact(const MoldContact&) = delete;
   MoldContact& operator=(const MoldContact&) = delete;
@@ -34,6 +38,11 @@ class MoldContact {
   // distance `offset` >= 0: along the segment (a ray), then, if the segment reaches none,
   // whether b ends within `offset` of a surface (motion parallel to a surface).
   ContactHit first_contact(const Eigen::Vector3d& a, const Eigen::Vector3d& b, double offset) const;
+
+  // Whether a ray from `origin` along `direction` (any length > 0) meets a mold or plate
+  // triangle within max_distance before any chamber wall: which side of the sheet the mold
+  // is on.
+  bool ray_hits(const Eigen::Vector3d& origin, const Eigen::Vector3d& direction, double max_distance) const;
 
   // Distance from p to the nearest mold or plate triangle, searched within max_distance
   // (returns +inf beyond); *closest set when found.

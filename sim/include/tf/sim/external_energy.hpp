@@ -12,6 +12,7 @@
 // (clamped) vertices the gradient differs from that by o-dependent terms, which do not matter
 // because clamped vertices are prescribed. The Hessian is exact and symmetric.
 #include <Eigen/Core>
+#include <vector>
 
 #include "tf/sim/energy.hpp"
 #include "tf/sim/params.hpp"
@@ -60,6 +61,10 @@ class VacuumEnergy final : public EnergyTerm {
   // for round-off). The sheet's faces are read at every evaluation.
   VacuumEnergy(const Sheet& sheet, double pressure_pa, const Eigen::Vector3d& o = Eigen::Vector3d::Zero());
   void set_pressure(double pressure_pa) { pressure_pa_ = pressure_pa; }
+  // Which vertices the vacuum pulls. An inactive vertex enters V at its `frozen` position
+  // (the start of the step), so the term exerts no force on it and its neighbours' rings
+  // stay closed (their forces stay independent of o). Empty `active`: every vertex active.
+  void set_active(std::vector<char> active, Eigen::VectorXd frozen);
   double pressure() const { return pressure_pa_; }
   std::string_view name() const override { return "vacuum"; }
   // project_psd is ignored: the Hessian of p V is indefinite by nature (it is the follower
@@ -72,6 +77,8 @@ class VacuumEnergy final : public EnergyTerm {
   const Sheet& sheet_;
   double pressure_pa_;
   Eigen::Vector3d o_;
+  std::vector<char> active_;  // per vertex; empty: all
+  Eigen::VectorXd frozen_;
 };
 
 }  // namespace tf::sim
