@@ -1,52 +1,22 @@
 // `thermoform inspect` and `thermoform example-mold` as a user runs them: exit codes, the
 // one-line errors, the printed summary and the JSON report, on files the test writes.
 #include <gtest/gtest.h>
-#include <sys/wait.h>
-#include <unistd.h>
 
-#include <array>
-#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <string>
 
+#include "cli_run.hpp"
+
 namespace fs = std::filesystem;
+using tf::host::test::CliRun;
+using tf::host::test::thermoform;
+using tf::host::test::write;
 
 namespace {
 
-struct CliRun {
-  int exit_code;
-  std::string output;  // stdout and stderr
-};
-
-CliRun thermoform(const std::string& args) {
-  const std::string bin = std::string(TF_BINARY_DIR) + "/bin/thermoform";
-  EXPECT_TRUE(fs::exists(bin)) << bin << " not built: build the thermoform target first";
-  const std::string cmd = bin + " " + args + " 2>&1";
-  std::FILE* p = popen(cmd.c_str(), "r");
-  CliRun r{-1, ""};
-  if (!p) return r;
-  std::array<char, 4096> buf;
-  size_t n;
-  while ((n = std::fread(buf.data(), 1, buf.size(), p)) > 0) r.output.append(buf.data(), n);
-  const int status = pclose(p);
-  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  return r;
-}
-
-fs::path temp_dir() {
-  const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
-  auto dir = fs::temp_directory_path() / ("tf_inspect_" + std::string(info->name()) + "_" + std::to_string(::getpid()));
-  fs::remove_all(dir);
-  fs::create_directories(dir);
-  return dir;
-}
-
-std::string write(const fs::path& p, const std::string& text) {
-  std::ofstream(p) << text;
-  return p.string();
-}
+fs::path temp_dir() { return tf::host::test::temp_dir("tf_inspect"); }
 
 const std::string kTet = "v 0 0 0\nv 40 0 0\nv 0 40 0\nv 0 0 40\nf 1 3 2\nf 1 2 4\nf 2 3 4\nf 3 1 4\n";
 
