@@ -9,6 +9,22 @@
 
 namespace tf::sim {
 
+ThicknessScale thickness_scale(const Eigen::VectorXd& thickness_m) {
+  if (thickness_m.size() == 0) throw Error("thickness map: no thickness values");
+  std::vector<double> t(thickness_m.data(), thickness_m.data() + thickness_m.size());
+  std::sort(t.begin(), t.end());
+  ThicknessScale sc;
+  sc.min_mm = t.front() * 1e3;
+  sc.max_mm = t.back() * 1e3;
+  // The bar ends at the largest value of the thinnest 99.5 % of the faces when the few thickest
+  // lie beyond twice its range: one crushed triangle must not turn the whole map dark blue.
+  const double p995 = t[static_cast<size_t>(0.995 * (t.size() - 1))] * 1e3;
+  sc.top_mm = sc.max_mm;
+  if (sc.max_mm - sc.min_mm > 2 * (p995 - sc.min_mm) && p995 > sc.min_mm) sc.top_mm = p995;
+  for (double v : t) sc.clipped_faces += v * 1e3 > sc.top_mm;
+  return sc;
+}
+
 Image render_thickness_map(const FormingResult& r, int width_px) {
   if (r.F.rows() == 0 || r.thickness_m.size() != r.F.rows())
     throw Error("thickness map: the forming result has no faces or no thickness per face");
@@ -19,7 +35,8 @@ Image render_thickness_map(const FormingResult& r, int width_px) {
   const int legend_w = 170;
   const int W = width_px + legend_w, H = std::max(sheet_h, 320);
   cv::Mat img(H, W, CV_8UC3, cv::Scalar(255, 255, 255));
-  const double tmin = r.thickness_m.minCoeff() * 1e3, tmax = r.thickness_m.maxCoeff() * 1e3;
+  const ThicknessScale sc = thickness_scale(r.thickness_m);
+  const double tmin = sc.min_mm, tmax = sc.top_mm;
   const double span = std::max(1e-9, tmax - tmin);
   // Colour table: OpenCV's turbo map over 256 levels.
   cv::Mat levels(256, 1, CV_8UC1);
@@ -50,12 +67,19 @@ Image render_thickness_map(const FormingResult& r, int width_px) {
   for (int k = 0; k <= 4; ++k) {
     const double t = tmax - k / 4.0 * span;
     const int y = by0 + static_cast<int>(k / 4.0 * (by1 - by0));
-    char buf[32];
-    std::snprintf(buf, sizeof buf, "%.3f mm", t);
+    char buf[48];
+    std::snprintf(buf, sizeof buf, "%s%.3f mm", k == 0 && sc.clipped_faces > 0 ? ">= " : "", t);
     cv::line(img, {bx + bw, y}, {bx + bw + 5, y}, cv::Scalar(0, 0, 0));
     cv::putText(img, buf, {bx + bw + 8, y + 5}, cv::FONT_HERSHEY_SIMPLEX, 0.45, cv::Scalar(0, 0, 0), 1, cv::LINE_AA);
   }
   cv::putText(img, "thickness", {bx - 5, 25}, cv::FONT_HERSHEY_SIMPLEX, 0.5, cv::Scalar(0, 0, 0), 1, cv::LINE_AA);
+  if (sc.clipped_faces > 0) {
+    char buf[64];
+    std::snprintf(buf, sizeof buf, "max %.3f mm", sc.max_mm);
+    cv::putText(img, buf, {bx - 5, H - 22}, cv::FONT_HERSHEY_SIMPLEX, 0.42, cv::Scalar(0, 0, 0), 1, cv::LINE_AA);
+    std::snprintf(buf, sizeof buf, "(%d faces above)", sc.clipped_faces);
+    cv::putText(img, buf, {bx - 5, H - 7}, cv::FONT_HERSHEY_SIMPLEX, 0.42, cv::Scalar(0, 0, 0), 1, cv::LINE_AA);
+  }
   Image out;
   out.width = W;
   out.height = H;

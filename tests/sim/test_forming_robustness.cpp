@@ -17,6 +17,7 @@
 #include "tf/sim/forming.hpp"
 #include "tf/sim/mesh_io.hpp"
 #include "tf/sim/placement.hpp"
+#include "tf/sim/thickness_map.hpp"
 
 using namespace tf::sim;
 using namespace tf::sim::test;
@@ -154,4 +155,20 @@ TEST(FormingDuck, VacuumPhaseEndsWithTheSheetInTheMachine) {
   EXPECT_LT(r.thickness_m.maxCoeff(), 20 * p.sheet_thickness_mm * 1e-3);
   std::printf("duck at %d triangles: %s; thickness %.3f to %.3f mm\n", static_cast<int>(r.F.rows()),
               r.termination.c_str(), r.thickness_m.minCoeff() * 1e3, r.thickness_m.maxCoeff() * 1e3);
+}
+
+TEST(ThicknessScale, OneCrushedFaceDoesNotStretchTheBar) {
+  Eigen::VectorXd t = Eigen::VectorXd::LinSpaced(1000, 0.2e-3, 1.0e-3);
+  ThicknessScale plain = thickness_scale(t);
+  EXPECT_DOUBLE_EQ(plain.min_mm, 0.2);
+  EXPECT_DOUBLE_EQ(plain.top_mm, 1.0);
+  EXPECT_EQ(plain.clipped_faces, 0);
+  t[500] = 13e-3;  // a crushed glued triangle
+  const ThicknessScale sc = thickness_scale(t);
+  EXPECT_DOUBLE_EQ(sc.max_mm, 13.0);
+  EXPECT_LT(sc.top_mm, 1.0 + 1e-12);
+  EXPECT_GT(sc.top_mm, 0.99);
+  EXPECT_GE(sc.clipped_faces, 1);
+  EXPECT_LE(sc.clipped_faces, 6);
+  EXPECT_DOUBLE_EQ(sc.min_mm, 0.2);  // thin spots are never clipped
 }
