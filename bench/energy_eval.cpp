@@ -1,5 +1,7 @@
 // Times one evaluation of every energy term of the forming simulation (value + gradient +
-// Hessian triplets with per-element PSD projection) on a deformed sheet of N triangles.
+// Hessian triplets with per-element PSD projection) on a deformed sheet of N triangles, then
+// the four ways the solver can evaluate the elastic + viscous terms: separately or combined per
+// element (combined_energy.hpp), hinge blocks eigen-clamped or Gauss-Newton (bending_energy.hpp).
 // Usage: bench_energy_eval [triangles=10000] [repeats=15]. Prints medians in milliseconds.
 #include <tbb/global_control.h>
 #include <tbb/info.h>
@@ -15,6 +17,7 @@
 #include <vector>
 
 #include "tf/sim/bending_energy.hpp"
+#include "tf/sim/combined_energy.hpp"
 #include "tf/sim/external_energy.hpp"
 #include "tf/sim/membrane_energy.hpp"
 #include "tf/sim/plasticity.hpp"
@@ -99,5 +102,27 @@ int main(int argc, char** argv) {
                 median(term_value_ms[i]), median(term_ms[i]));
   std::printf("all terms, value+gradient+hessian(psd): %.2f ms  (%zu triplets)\n", median(total_ms), hess.size());
   std::printf("for reference, SparseMatrix::setFromTriplets of those triplets: %.2f ms\n", median(build_ms));
+
+  // Stretching + bending with their viscous terms, as the solver evaluates them.
+  std::printf("elastic + viscous stretching and bending, value+gradient+hessian(psd):\n");
+  for (const HingePsd psd : {HingePsd::kEigenClamp, HingePsd::kGaussNewton}) {
+    const BendingEnergy b(sheet, params, psd);
+    const ViscousBendingEnergy vb(sheet, params, dt, x_prev, psd);
+    const CombinedMembraneEnergy cm(membrane, visc_membrane);
+    const CombinedBendingEnergy cb(b, vb);
+    const std::vector<const EnergyTerm*> separate{&membrane, &b, &visc_membrane, &vb}, combined{&cm, &cb};
+    for (const auto* set : {&separate, &combined}) {
+      std::vector<double> ms;
+      for (int r = 0; r < repeats; ++r) {
+        grad.setZero();
+        hess.clear();
+        const auto t0 = Clock::now();
+        for (const EnergyTerm* t : *set) t->evaluate(x, &grad, &hess, true);
+        ms.push_back(std::chrono::duration<double, std::milli>(Clock::now() - t0).count());
+      }
+      std::printf("  %-9s hinge blocks %-13s %8.2f ms  (%zu triplets)\n", set == &separate ? "separate" : "combined",
+                  psd == HingePsd::kEigenClamp ? "eigen-clamped" : "Gauss-Newton", median(ms), hess.size());
+    }
+  }
   return 0;
 }

@@ -7,6 +7,7 @@
 
 #include <CLI/CLI.hpp>
 #include <algorithm>
+#include <cstdlib>
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
@@ -28,6 +29,18 @@ tf::sim::Mesh generated_pyramid() {
   m.F << 0, 1, 4, 1, 2, 4, 2, 3, 4, 3, 0, 4, 0, 2, 1, 0, 3, 2;
   m.source_path = "generated pyramid 120 x 120 x 60 mm";
   return m;
+}
+
+double cpu_seconds() {
+  rusage ru{};
+  getrusage(RUSAGE_SELF, &ru);
+  return ru.ru_utime.tv_sec + ru.ru_stime.tv_sec + 1e-6 * (ru.ru_utime.tv_usec + ru.ru_stime.tv_usec);
+}
+
+// The 1-minute load average: other processes share the cores, and the figures say so.
+double load_average() {
+  double l[1] = {0};
+  return getloadavg(l, 1) == 1 ? l[0] : -1;
 }
 
 double median(std::vector<double> v) {
@@ -62,9 +75,14 @@ int main(int argc, char** argv) {
       tf::sim::SimulationOptions o;
       o.target_triangles = n;
       o.use_cholmod = cholmod;
+      const double load0 = load_average(), cpu0 = cpu_seconds();
       const auto t0 = std::chrono::steady_clock::now();
       last = tf::sim::simulate_forming(mold, tf::sim::Params{}, o);
       wall.push_back(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+      std::printf("  run %d: %d triangles, wall %.2f s, CPU %.2f s, %d factorisations, load average %.2f -> %.2f\n",
+                  r + 1, static_cast<int>(last.F.rows()), wall.back(), cpu_seconds() - cpu0,
+                  last.timings.factorizations, load0, load_average());
+      std::fflush(stdout);
     }
     rusage ru{};
     getrusage(RUSAGE_SELF, &ru);

@@ -44,38 +44,65 @@ Eigen::VectorXd hinge_stiffnesses(const Sheet& sheet, double youngs_modulus_pa, 
   return k;
 }
 
-double evaluate_bending_hinges(const std::vector<Hinge>& hinges, const Eigen::VectorXd& rest_angle,
-                               const Eigen::VectorXd& stiffness, const Eigen::VectorXd& x,
-                               Eigen::VectorXd* grad, Triplets* hess, bool project) {
+double evaluate_bending_hinges(const std::vector<Hinge>& hinges, std::span<const HingeSprings> springs,
+                               const Eigen::VectorXd& x, Eigen::VectorXd* grad, Triplets* hess, bool project,
+                               HingePsd psd) {
   const int nh = static_cast<int>(hinges.size());
-  if (rest_angle.size() != nh || stiffness.size() != nh)
-    throw Error("bending energy: " + std::to_string(rest_angle.size()) + " rest angles for " +
-                std::to_string(nh) + " hinges");
+  for (const HingeSprings& s : springs)
+    if (!s.rest_angle || s.rest_angle->size() != nh || s.stiffness.size() != nh)
+      throw Error("bending energy: " + std::to_string(s.rest_angle ? s.rest_angle->size() : 0) +
+                  " rest angles and " + std::to_string(s.stiffness.size()) + " stiffnesses for " +
+                  std::to_string(nh) + " hinges");
   if (grad && grad->size() != x.size()) throw Error("bending energy: gradient size differs from positions");
+  const bool gauss_newton = project && psd == HingePsd::kGaussNewton;
   auto vertices = [&](int e) {
     const Hinge& h = hinges[e];
     return std::array<int, 4>{h.v0, h.v1, h.v2, h.v3};
   };
   auto kernel = [&](int e, Vec12* g, Mat12* H) {
     const Hinge& h = hinges[e];
-    const double energy =
-        bending_hinge_energy(x.segment<3>(3 * h.v0), x.segment<3>(3 * h.v1), x.segment<3>(3 * h.v2),
-                             x.segment<3>(3 * h.v3), rest_angle[e], stiffness[e], g, H);
-    // 2k (g g^T + delta H_theta) is PSD when delta = 0 (energy 0); otherwise clamp.
-    if (H && project && energy > 0.0) project_psd_translation_invariant<12>(*H);
+    Vec12 dtheta;
+    const bool need_angle_hessian = H && !gauss_newton;
+    const double theta =
+        dihedral_angle(x.segment<3>(3 * h.v0), x.segment<3>(3 * h.v1), x.segment<3>(3 * h.v2),
+                       x.segment<3>(3 * h.v3), (g || H) ? &dtheta : nullptr, need_angle_hessian ? H : nullptr);
+    // E = sum k_p delta_p^2: dE = 2 a dtheta, d2E = 2 K dtheta dtheta^T + 2 a H_theta.
+    double energy = 0, a = 0, K = 0;
+    for (const HingeSprings& s : springs) {
+      const double k = s.stiffness[e], delta = theta - (*s.rest_angle)[e];
+      energy += k * delta * delta;
+      a += k * delta;
+      K += k;
+    }
+    if (g) *g = (2.0 * a) * dtheta;
+    if (H) {
+      if (gauss_newton) {
+        H->noalias() = (2.0 * K) * dtheta * dtheta.transpose();
+      } else {
+        *H = (2.0 * K) * dtheta * dtheta.transpose() + (2.0 * a) * *H;
+        // With a = 0 the block is 2K g g^T, PSD already; otherwise clamp.
+        if (project && a != 0.0) project_psd_translation_invariant<12>(*H);
+      }
+    }
     return energy;
   };
   return detail::assemble_elements<12>(nh, vertices, kernel, grad, hess);
 }
 
-BendingEnergy::BendingEnergy(const Sheet& sheet, const Params& params)
-    : sheet_(sheet), youngs_modulus_pa_(params.youngs_modulus_pa), poisson_ratio_(params.poisson_ratio) {}
+BendingEnergy::BendingEnergy(const Sheet& sheet, const Params& params, HingePsd psd)
+    : sheet_(sheet),
+      youngs_modulus_pa_(params.youngs_modulus_pa),
+      poisson_ratio_(params.poisson_ratio),
+      psd_(psd) {}
+
+HingeSprings BendingEnergy::springs() const {
+  return {&sheet_.rest_angle, hinge_stiffnesses(sheet_, youngs_modulus_pa_, poisson_ratio_)};
+}
 
 double BendingEnergy::evaluate(const Eigen::VectorXd& x, Eigen::VectorXd* grad, Triplets* hess,
                                bool project) const {
-  return evaluate_bending_hinges(sheet_.hinges, sheet_.rest_angle,
-                                 hinge_stiffnesses(sheet_, youngs_modulus_pa_, poisson_ratio_), x, grad, hess,
-                                 project);
+  const HingeSprings s[1] = {springs()};
+  return evaluate_bending_hinges(sheet_.hinges, s, x, grad, hess, project, psd_);
 }
 
 }  // namespace tf::sim

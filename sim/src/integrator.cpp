@@ -1,5 +1,7 @@
 #include "tf/sim/integrator.hpp"
 
+#include "tf/sim/combined_energy.hpp"
+
 #include <Eigen/CholmodSupport>
 #include <Eigen/SparseCholesky>
 #include <algorithm>
@@ -18,13 +20,46 @@ double seconds_since(Clock::time_point t0) {
   return std::chrono::duration<double>(Clock::now() - t0).count();
 }
 
+// Fill-reducing ordering for Eigen's SimplicialLDLT, computed by CHOLMOD with METIS (nested
+// dissection). On the sheet's 2D mesh it leaves fewer nonzeros in L than Eigen's built-in AMD
+// (10K triangles: 2.5 M against 2.9 M) and the numeric factorisation, repeated for every fresh
+// Hessian, runs about 1.5x faster (docs/PERFORMANCE.md). Falls back to AMD when CHOLMOD cannot
+// order (e.g. built without METIS). Like Eigen's orderings it receives the full symmetric
+// pattern and returns the inverse permutation (CHOLMOD's Perm).
+struct CholmodMetisOrdering {
+  using PermutationType = Eigen::PermutationMatrix<Eigen::Dynamic, Eigen::Dynamic, int>;
+  template <class MatrixType>
+  void operator()(const MatrixType& A, PermutationType& perm) {
+    SpMat lower = A.template triangularView<Eigen::Lower>();
+    cholmod_common c;
+    cholmod_start(&c);
+    c.print = 0;
+    c.nmethods = 1;
+    c.method[0].ordering = CHOLMOD_METIS;
+    c.postorder = 1;
+    c.supernodal = CHOLMOD_SIMPLICIAL;
+    cholmod_sparse view = Eigen::viewAsCholmod(lower);
+    view.stype = -1;  // lower triangle of a symmetric matrix
+    cholmod_factor* F = cholmod_analyze(&view, &c);
+    if (F && c.status == CHOLMOD_OK) {
+      perm.resize(static_cast<Eigen::Index>(A.rows()));
+      const int* p = static_cast<const int*>(F->Perm);
+      for (Eigen::Index i = 0; i < A.rows(); ++i) perm.indices()[i] = p[i];
+    } else {
+      Eigen::AMDOrdering<int>()(A, perm);
+    }
+    if (F) cholmod_free_factor(&F, &c);
+    cholmod_finish(&c);
+  }
+};
+
 }  // namespace
 
 // Sparse Cholesky of the reduced Hessian (lower triangle), symbolic analysis kept while the
 // pattern is unchanged.
 struct BackwardEulerSolver::Factorizer {
   LinearSolverKind kind;
-  Eigen::SimplicialLDLT<SpMat, Eigen::Lower> ldlt;
+  Eigen::SimplicialLDLT<SpMat, Eigen::Lower, CholmodMetisOrdering> ldlt;
   Eigen::CholmodSupernodalLLT<SpMat, Eigen::Lower> cholmod;
   std::vector<int> outer, inner;  // pattern of the last analysed matrix
   bool analysed = false;
@@ -159,9 +194,13 @@ double BackwardEulerSolver::incremental_potential(const Eigen::VectorXd& x, cons
 
 StepResult BackwardEulerSolver::step(const Eigen::VectorXd& x_k, const Eigen::VectorXd& v_k,
                                      const Eigen::VectorXd& x_prescribed, const std::vector<bool>& fixed,
-                                     double dt, const std::vector<const EnergyTerm*>& terms,
+                                     double dt, const std::vector<const EnergyTerm*>& given_terms,
                                      Eigen::VectorXd* x_end) {
   StepResult r;
+  std::vector<std::unique_ptr<EnergyTerm>> combined;
+  const std::vector<const EnergyTerm*> terms = settings_.combine_elastic_and_viscous
+                                                   ? combine_elastic_and_viscous_terms(given_terms, &combined)
+                                                   : given_terms;
   const Eigen::Index n = x_k.size();
   // Reduced numbering of the free coordinates.
   std::vector<int> red(n, -1);

@@ -3,6 +3,7 @@
 
 #include <Eigen/Geometry>
 #include <string>
+#include <utility>
 
 #include "tf/sim/error.hpp"
 #include "tf/sim/green_strain.hpp"
@@ -45,19 +46,24 @@ void ViscousMembraneEnergy::reset(double dt, const Eigen::VectorXd& x_prev) {
   }
 }
 
+FaceSprings ViscousMembraneEnergy::springs() const {
+  return {&ref_sq_len_,
+          sheet_.thickness * (viscosity_s_ / dt_ * youngs_modulus_pa_ / (1.0 - poisson_ratio_ * poisson_ratio_))};
+}
+
 double ViscousMembraneEnergy::evaluate(const Eigen::VectorXd& x, Eigen::VectorXd* grad, Triplets* hess,
                                        bool project) const {
-  const Eigen::VectorXd modulus = sheet_.thickness * (viscosity_s_ / dt_ * youngs_modulus_pa_ /
-                                                      (1.0 - poisson_ratio_ * poisson_ratio_));
-  return evaluate_membrane_faces(sheet_.F, ref_sq_len_, modulus, poisson_ratio_, x, grad, hess, project);
+  const FaceSprings s[1] = {springs()};
+  return evaluate_membrane_faces(sheet_.F, s, poisson_ratio_, x, grad, hess, project);
 }
 
 ViscousBendingEnergy::ViscousBendingEnergy(const Sheet& sheet, const Params& params, double dt,
-                                           const Eigen::VectorXd& x_prev)
+                                           const Eigen::VectorXd& x_prev, HingePsd psd)
     : sheet_(sheet),
       youngs_modulus_pa_(params.youngs_modulus_pa),
       poisson_ratio_(params.poisson_ratio),
-      viscosity_s_(params.viscosity_s) {
+      viscosity_s_(params.viscosity_s),
+      psd_(psd) {
   reset(dt, x_prev);
 }
 
@@ -81,8 +87,7 @@ void ViscousBendingEnergy::reset(double dt, const Eigen::VectorXd& x_prev) {
   }
 }
 
-double ViscousBendingEnergy::evaluate(const Eigen::VectorXd& x, Eigen::VectorXd* grad, Triplets* hess,
-                                      bool project) const {
+HingeSprings ViscousBendingEnergy::springs() const {
   const int nh = static_cast<int>(sheet_.hinges.size());
   Eigen::VectorXd k(nh);
   for (int e = 0; e < nh; ++e) {
@@ -91,7 +96,13 @@ double ViscousBendingEnergy::evaluate(const Eigen::VectorXd& x, Eigen::VectorXd*
            hinge_stiffness(youngs_modulus_pa_, poisson_ratio_, 0.5 * (sheet_.thickness[h.f0] + sheet_.thickness[h.f1]),
                            ref_edge_sq_len_[e], ref_summed_area_[e]);
   }
-  return evaluate_bending_hinges(sheet_.hinges, ref_angle_, k, x, grad, hess, project);
+  return {&ref_angle_, std::move(k)};
+}
+
+double ViscousBendingEnergy::evaluate(const Eigen::VectorXd& x, Eigen::VectorXd* grad, Triplets* hess,
+                                      bool project) const {
+  const HingeSprings s[1] = {springs()};
+  return evaluate_bending_hinges(sheet_.hinges, s, x, grad, hess, project, psd_);
 }
 
 }  // namespace tf::sim

@@ -203,3 +203,58 @@ TEST(BendingEnergy, ProjectedHingeHessianIsPsd) {
   EXPECT_FALSE(project_psd_translation_invariant<12>(R2));
   EXPECT_EQ(R2, R);
 }
+
+// The Gauss-Newton hinge block 2k g g^T (HingePsd::kGaussNewton, used when project_psd is set)
+// against central differences of the exact gradient: equal where the hinge is at its rest
+// angle (the simulation's rest angles follow the current ones), off by exactly 2k delta H_theta
+// elsewhere, always PSD, and the unprojected Hessian stays the exact one.
+TEST(BendingEnergy, GaussNewtonBlockEqualsFiniteDifferenceHessianAtRestAngleAndIsPsd) {
+  const double k = 0.7;
+  for (double phi : {0.0, 0.4, 1.5, -2.2}) {
+    V3 x[4];
+    folded_hinge(phi, x);
+    const double theta = dihedral_angle(x[0], x[1], x[2], x[3]);
+    for (double delta : {0.0, 0.3}) {
+      const double rest = theta - delta;
+      // Central differences of the exact hinge gradient.
+      Mat12 H_fd;
+      for (int i = 0; i < 12; ++i) {
+        V3 xp[4] = {x[0], x[1], x[2], x[3]}, xm[4] = {x[0], x[1], x[2], x[3]};
+        xp[i / 3][i % 3] += 1e-7;
+        xm[i / 3][i % 3] -= 1e-7;
+        Vec12 gp, gm;
+        bending_hinge_energy(xp[0], xp[1], xp[2], xp[3], rest, k, &gp, nullptr);
+        bending_hinge_energy(xm[0], xm[1], xm[2], xm[3], rest, k, &gm, nullptr);
+        H_fd.col(i) = (gp - gm) / 2e-7;
+      }
+      // The Gauss-Newton block through the hinge evaluation the energies use.
+      std::vector<Hinge> hinges{Hinge{0, 1, 2, 3, 0, 1}};
+      Eigen::VectorXd xs(12), rest_v(1);
+      for (int a = 0; a < 4; ++a) xs.segment<3>(3 * a) = x[a];
+      rest_v[0] = rest;
+      const HingeSprings springs[1] = {{&rest_v, Eigen::VectorXd::Constant(1, k)}};
+      auto block = [&](bool project, HingePsd psd) {
+        Triplets t;
+        evaluate_bending_hinges(hinges, springs, xs, nullptr, &t, project, psd);
+        Eigen::SparseMatrix<double> H(12, 12);
+        H.setFromTriplets(t.begin(), t.end());
+        return Mat12(Eigen::MatrixXd(H));
+      };
+      const Mat12 gn = block(true, HingePsd::kGaussNewton);
+      const Mat12 exact = block(false, HingePsd::kGaussNewton);
+      EXPECT_LT((exact - H_fd).norm(), 1e-6 * H_fd.norm()) << phi << " " << delta;
+      Vec12 g;
+      Mat12 Ht;
+      dihedral_angle(x[0], x[1], x[2], x[3], &g, &Ht);
+      EXPECT_LT((gn - 2 * k * g * g.transpose()).norm(), 1e-14 * gn.norm());
+      if (delta == 0.0) {
+        EXPECT_LT((gn - H_fd).norm(), 1e-6 * H_fd.norm()) << phi;
+      } else {
+        EXPECT_GT((gn - H_fd).norm(), 1e-3 * H_fd.norm()) << phi;  // the dropped part is visible
+        EXPECT_LT((exact - gn - 2 * k * delta * Ht).norm(), 1e-12 * exact.norm()) << phi;
+      }
+      Eigen::SelfAdjointEigenSolver<Mat12> eig(gn);
+      EXPECT_GE(eig.eigenvalues()[0], -1e-12 * eig.eigenvalues().maxCoeff());
+    }
+  }
+}

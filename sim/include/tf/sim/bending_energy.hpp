@@ -6,6 +6,8 @@
 // gives each face its own rest shape), theta_e the signed dihedral angle of dihedral_angle.hpp,
 // thetabar_e = Sheet::rest_angle.
 #include <Eigen/Core>
+#include <span>
+#include <vector>
 
 #include "tf/sim/dihedral_angle.hpp"
 #include "tf/sim/energy.hpp"
@@ -26,6 +28,22 @@ double bending_hinge_energy(const Eigen::Vector3d& x0, const Eigen::Vector3d& x1
                             const Eigen::Vector3d& x3, double rest_angle, double stiffness, Vec12* grad,
                             Mat12* hess);
 
+// How a hinge's Hessian block is made positive semi-definite when project_psd is set. The
+// block of sum_p k_p (theta - rest_p)^2 is 2 K g g^T + 2 a H_theta (K = sum k_p, a = sum k_p
+// (theta - rest_p), g and H_theta the angle's gradient and Hessian).
+enum class HingePsd {
+  // The exact block with its negative eigenvalues clamped to zero (the nearest PSD matrix);
+  // one 9x9 eigen-decomposition per hinge away from its rest angles.
+  kEigenClamp,
+  // The Gauss-Newton block 2 K g g^T: PSD by construction, no eigen-decomposition and no
+  // H_theta. It drops 2 a H_theta, which is small in the simulation because the rest angles
+  // follow the current ones after every step (a is k times the angle change within one step);
+  // it equals the exact Hessian wherever theta = rest. Newton still converges (to the same
+  // minimiser: the gradient is exact), in a few more iterations at most.
+  kGaussNewton,
+};
+inline constexpr HingePsd kDefaultHingePsd = HingePsd::kGaussNewton;
+
 // The corner of face f holding vertex v (0..2), or -1: locates a hinge edge in
 // Sheet::rest_sq_len (the hinge edge of f0 is the one opposite v2, of f1 the one opposite v3).
 int corner_of(const Faces& F, int f, int v);
@@ -33,25 +51,39 @@ int corner_of(const Faces& F, int f, int v);
 // Per-hinge stiffness from the sheet's current rest shape and thickness.
 Eigen::VectorXd hinge_stiffnesses(const Sheet& sheet, double youngs_modulus_pa, double nu);
 
-// Shared by BendingEnergy and ViscousBendingEnergy. Parallel over hinges (TBB); triplets are
-// appended 144 per hinge in hinge order.
-double evaluate_bending_hinges(const std::vector<Hinge>& hinges, const Eigen::VectorXd& rest_angle,
-                               const Eigen::VectorXd& stiffness, const Eigen::VectorXd& x,
-                               Eigen::VectorXd* grad, Triplets* hess, bool project_psd);
+// One family of hinge springs k_e (theta_e - rest_e)^2 over a sheet's hinges (the elastic
+// term has one, the viscous term another with the previous step's angles as rest).
+struct HingeSprings {
+  const Eigen::VectorXd* rest_angle;  // per hinge (radians); must outlive the evaluation
+  Eigen::VectorXd stiffness;          // per hinge (J)
+};
+
+// Sum over the springs, evaluated in one pass over the hinges: theta, its gradient and (for
+// kEigenClamp or an unprojected Hessian) its Hessian are computed once per hinge, and the summed
+// block is projected once. Parallel over hinges (TBB); triplets are appended 144 per hinge in
+// hinge order.
+double evaluate_bending_hinges(const std::vector<Hinge>& hinges, std::span<const HingeSprings> springs,
+                               const Eigen::VectorXd& x, Eigen::VectorXd* grad, Triplets* hess, bool project_psd,
+                               HingePsd psd = kDefaultHingePsd);
 
 class BendingEnergy final : public EnergyTerm {
  public:
   // Keeps a reference to the sheet (rest angles, rest shape and thickness read at every
   // evaluation).
-  BendingEnergy(const Sheet& sheet, const Params& params);
+  BendingEnergy(const Sheet& sheet, const Params& params, HingePsd psd = kDefaultHingePsd);
   std::string_view name() const override { return "bending"; }
   double evaluate(const Eigen::VectorXd& x, Eigen::VectorXd* grad, Triplets* hess,
                   bool project_psd) const override;
+  // The springs as of now (rest angles by reference, stiffness from the current rest shape).
+  HingeSprings springs() const;
+  const Sheet& sheet() const { return sheet_; }
+  HingePsd psd() const { return psd_; }
 
  private:
   const Sheet& sheet_;
   double youngs_modulus_pa_;
   double poisson_ratio_;
+  HingePsd psd_;
 };
 
 }  // namespace tf::sim

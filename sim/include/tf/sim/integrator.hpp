@@ -22,6 +22,9 @@ struct NewtonSettings {
   double tolerance_m = 1e-7;        // converged when no vertex moves more than this in one iteration
   int max_line_search_halvings = 40;
   LinearSolverKind solver = LinearSolverKind::kEigenLDLT;
+  // Evaluate each elastic term and its viscous counterpart over the same elements as one term
+  // (combined_energy.hpp): one pass, one PSD projection and one triplet block per element.
+  bool combine_elastic_and_viscous = true;
   // Reuse the last factorisation (same dt, same free set) while it descends fast; see step().
   bool reuse_factorization = true;
 };

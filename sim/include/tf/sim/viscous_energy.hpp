@@ -23,6 +23,10 @@ class ViscousMembraneEnergy final : public EnergyTerm {
   std::string_view name() const override { return "viscous membrane"; }
   double evaluate(const Eigen::VectorXd& x, Eigen::VectorXd* grad, Triplets* hess,
                   bool project_psd) const override;
+  // The springs as of now (previous step's shape by reference, moduli from the thickness).
+  FaceSprings springs() const;
+  const Sheet& sheet() const { return sheet_; }
+  double poisson_ratio() const { return poisson_ratio_; }
 
  private:
   const Sheet& sheet_;
@@ -35,17 +39,23 @@ class ViscousMembraneEnergy final : public EnergyTerm {
 
 class ViscousBendingEnergy final : public EnergyTerm {
  public:
-  ViscousBendingEnergy(const Sheet& sheet, const Params& params, double dt, const Eigen::VectorXd& x_prev);
+  ViscousBendingEnergy(const Sheet& sheet, const Params& params, double dt, const Eigen::VectorXd& x_prev,
+                       HingePsd psd = kDefaultHingePsd);
   void reset(double dt, const Eigen::VectorXd& x_prev);
   std::string_view name() const override { return "viscous bending"; }
   double evaluate(const Eigen::VectorXd& x, Eigen::VectorXd* grad, Triplets* hess,
                   bool project_psd) const override;
+  // The springs as of now (previous step's angles by reference).
+  HingeSprings springs() const;
+  const Sheet& sheet() const { return sheet_; }
+  HingePsd psd() const { return psd_; }
 
  private:
   const Sheet& sheet_;
   double youngs_modulus_pa_;
   double poisson_ratio_;
   double viscosity_s_;
+  HingePsd psd_;
   double dt_ = 0;
   Eigen::VectorXd ref_angle_;        // per hinge, theta(x_prev)
   Eigen::VectorXd ref_edge_sq_len_;  // per hinge, |x1 - x0|^2 at x_prev
