@@ -149,6 +149,9 @@ FormingResult simulate_forming(const Mesh& mold, const Params& params, const Sim
   const double reach = z_clamp;
   int inactive_free = 0;  // free vertices the vacuum does not pull in the current step
   int held_free = 0;      // free vertices left when the vacuum had nothing more to pull
+  int stalled_free = 0;   // free vertices left when gluing stopped (vacuum_stall_time_s)
+  int last_free = nv + 1;
+  double last_gluing_t = 0;
   auto count_free = [&] {
     int n = 0;
     for (auto s : sheet.state) n += s == VertexState::kFree;
@@ -172,6 +175,17 @@ FormingResult simulate_forming(const Mesh& mold, const Params& params, const Sim
     while (t < t_end - 1e-12 && !stopped) {
       if (ph.stop_when_all_glued && count_free() == 0) break;
       std::vector<char> vacuum_active;
+      if (ph.vacuum && options.vacuum_stall_time_s > 0) {
+        const int nfree = count_free();
+        if (nfree < last_free) {
+          last_free = nfree;
+          last_gluing_t = t;
+        }
+        if (t - last_gluing_t >= options.vacuum_stall_time_s && 100 * nfree <= nv) {
+          stalled_free = nfree;
+          break;
+        }
+      }
       if (ph.vacuum) {
         vacuum_active = vacuum_activity(sheet, x, contact, mold_lift(t), reach, &inactive_free);
         // Nothing left for the vacuum to pull: every free vertex is on a turned-over patch.
@@ -283,9 +297,13 @@ FormingResult simulate_forming(const Mesh& mold, const Params& params, const Sim
     res.completed = true;
     if (nfree == 0) {
       res.termination = "all free vertices glued";
-    } else if (held_free > 0) {
-      res.termination = "all free vertices glued but " + std::to_string(held_free) +
-                        " on turned-over patches that the vacuum cannot pull onto the mold";
+    } else if (held_free > 0 || stalled_free > 0) {
+      res.termination =
+          held_free > 0
+              ? "all free vertices glued but " + std::to_string(held_free) +
+                    " on turned-over patches that the vacuum cannot pull onto the mold"
+              : std::to_string(stalled_free) + " of " + std::to_string(nv) + " vertices still free, none glued for " +
+                    fmt_time(options.vacuum_stall_time_s) + " (webs held by their glued neighbours)";
       Eigen::Vector3d at = Eigen::Vector3d::Zero();
       for (int v = 0; v < nv; ++v)
         if (sheet.state[v] == VertexState::kFree) {
@@ -297,7 +315,7 @@ FormingResult simulate_forming(const Mesh& mold, const Params& params, const Sim
                     "%d sheet vertices stayed free where the sheet folded over itself (a web at an undercut "
                     "or a deep narrow gap), for example at (%.1f, %.1f, %.1f) mm in the mold's coordinates; "
                     "the sheet there does not follow the mold",
-                    held_free, at.x(), at.y(), at.z());
+                    held_free + stalled_free, at.x(), at.y(), at.z());
       res.warnings.push_back(buf);
     } else {
       res.termination = "vacuum_max_time_s reached with " + std::to_string(nfree) + " of " + std::to_string(nv) +

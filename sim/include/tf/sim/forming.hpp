@@ -23,6 +23,10 @@ struct SimulationOptions {
   double max_raise_step_m = 1e-3;
   double newton_tolerance_m = 1e-6;  // largest vertex move of a converged Newton iteration
   bool use_cholmod = false;          // CHOLMOD supernodal LLT instead of Eigen's SimplicialLDLT
+  // The vacuum phase ends early when no free vertex has glued for this much simulated time
+  // while at most 1 % of the sheet's vertices are still free: what is left are webs held by
+  // their glued neighbours, which the rest of vacuum_max_time_s would only creep (0: off).
+  double vacuum_stall_time_s = 0.5;
 };
 
 struct PhaseReport {
