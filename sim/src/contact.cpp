@@ -8,6 +8,7 @@
 #include <string>
 #include <vector>
 
+#include "embree_ray.hpp"
 #include "tf/sim/error.hpp"
 
 namespace tf::sim {
@@ -163,20 +164,7 @@ bool MoldContact::ray_hits(const Eigen::Vector3d& origin, const Eigen::Vector3d&
   const Eigen::Vector3d dir = direction / len;
   RTCIntersectContext ctx;
   rtcInitIntersectContext(&ctx);
-  RTCRayHit rh;
-  rh.ray.org_x = static_cast<float>(origin.x());
-  rh.ray.org_y = static_cast<float>(origin.y());
-  rh.ray.org_z = static_cast<float>(origin.z());
-  rh.ray.dir_x = static_cast<float>(dir.x());
-  rh.ray.dir_y = static_cast<float>(dir.y());
-  rh.ray.dir_z = static_cast<float>(dir.z());
-  rh.ray.tnear = 0;
-  rh.ray.tfar = static_cast<float>(max_distance);
-  rh.ray.mask = 0xFFFFFFFFu;
-  rh.ray.flags = 0;
-  rh.ray.time = 0;
-  rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
-  rh.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
+  RTCRayHit rh = detail::embree_ray(origin, dir, 0, max_distance);
   rtcIntersect1(impl_->scene, &ctx, &rh);
   // A wall first: the ray leaves the box before it meets the mold or the plate.
   return rh.hit.geomID != RTC_INVALID_GEOMETRY_ID && rh.hit.geomID != impl_->wall_geom;
@@ -194,20 +182,7 @@ ContactHit MoldContact::first_contact(const Eigen::Vector3d& a, const Eigen::Vec
     const Eigen::Vector3d dir = d / len;
     RTCIntersectContext ctx;
     rtcInitIntersectContext(&ctx);
-    RTCRayHit rh;
-    rh.ray.org_x = static_cast<float>(a.x());
-    rh.ray.org_y = static_cast<float>(a.y());
-    rh.ray.org_z = static_cast<float>(a.z());
-    rh.ray.dir_x = static_cast<float>(dir.x());
-    rh.ray.dir_y = static_cast<float>(dir.y());
-    rh.ray.dir_z = static_cast<float>(dir.z());
-    rh.ray.tnear = 0;
-    rh.ray.tfar = static_cast<float>(len + offset / kMinCos);
-    rh.ray.mask = 0xFFFFFFFFu;
-    rh.ray.flags = 0;
-    rh.ray.time = 0;
-    rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
-    rh.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
+    RTCRayHit rh = detail::embree_ray(a, dir, 0, len + offset / kMinCos);
     rtcIntersect1(impl_->scene, &ctx, &rh);
     if (rh.hit.geomID != RTC_INVALID_GEOMETRY_ID) {
       Eigen::Vector3d n(rh.hit.Ng_x, rh.hit.Ng_y, rh.hit.Ng_z);
