@@ -22,7 +22,7 @@ struct InvertArgs {
 };
 
 tf::host::CommandRegistrar reg{
-    "invert", "Print image of MODEL for a formed sheet (FORMED.obj from `thermoform simulate`): PNG, PDF, tags",
+    "invert", "Print image of MODEL for a formed sheet (FORMED.obj from `thermoform simulate` or prepare's formed.obj): PNG, PDF, tags",
     [](CLI::App& cmd) -> tf::host::CommandRun {
       auto a = std::make_shared<InvertArgs>();
       cmd.add_option("--formed", a->formed, "FORMED.obj: formed sheet (mm) with the flat sheet position (mm) as UVs")->required();
