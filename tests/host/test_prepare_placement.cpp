@@ -1,7 +1,7 @@
 // prepare's formed.obj overlays the MODEL file, and `thermoform invert` on it with the
 // original model and the same --up / --fit-mm gives prepare's own print: a box modelled with y
 // up at 5 times its size on the sheet goes through prepare (--up y --fit-mm 60), then through
-// invert_formed_file (what `thermoform invert` runs).
+// invert_formed_file (what `thermoform invert` runs) and `thermoform invert` itself.
 #include <gtest/gtest.h>
 #include <unistd.h>
 
@@ -10,6 +10,7 @@
 #include <filesystem>
 #include <fstream>
 
+#include "cli_run.hpp"
 #include "tf/host/prepare.hpp"
 #include "tf/host/prepare_placement.hpp"
 #include "tf/sim/error.hpp"
@@ -125,6 +126,21 @@ TEST(PreparePlacement, FormedObjOverlaysTheModelFileAndInvertReproducesThePrint)
   // The box's top and walls: 60 x 40 mm and more at 60 DPI is > 5000 pixels.
   EXPECT_GT(covered, 5000);
   EXPECT_LE(differ, covered / 1000) << differ << " of " << covered << " model pixels differ";
+
+  // The same from the command line, as a user runs it.
+  const std::string inv = (d / "inv.png").string();
+  const host::test::CliRun ok = host::test::thermoform("invert --formed " + formed_path.string() + " --model " +
+                                                       o.model_path + " --up y --fit-mm 60 --dpi 60 --out " + inv);
+  ASSERT_EQ(ok.exit_code, 0) << ok.output;
+  const sim::Image third = sim::load_image(inv);
+  ASSERT_EQ(third.rgb.size(), first.rgb.size());
+  long cli_differ = 0;
+  for (size_t i = 0; i < first.rgb.size(); ++i) cli_differ += std::abs(int(first.rgb[i]) - int(third.rgb[i])) > 16;
+  EXPECT_LE(cli_differ, covered / 1000) << ok.output;
+  const host::test::CliRun bad = host::test::thermoform("invert --formed " + formed_path.string() + " --model " +
+                                                        o.model_path + " --dpi 60 --out " + inv);
+  EXPECT_NE(bad.exit_code, 0);
+  EXPECT_NE(bad.output.find("pass the --up and --fit-mm"), std::string::npos) << bad.output;
 
   // Without prepare's placement the sheet is 5 times too large for the model: one clear error.
   try {
