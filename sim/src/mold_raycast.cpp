@@ -9,6 +9,7 @@
 #include <limits>
 #include <string>
 
+#include "embree_ray.hpp"
 #include "tf/sim/error.hpp"
 
 namespace tf::sim {
@@ -71,20 +72,7 @@ std::vector<double> MoldRaycaster::first_hits(const std::vector<Eigen::Vector3d>
     rtcInitIntersectContext(&ctx);
     for (size_t i = r.begin(); i < r.end(); ++i) {
       const Eigen::Vector3d o = origins[i] - impl_->shift;
-      RTCRayHit rh;
-      rh.ray.org_x = static_cast<float>(o.x());
-      rh.ray.org_y = static_cast<float>(o.y());
-      rh.ray.org_z = static_cast<float>(o.z());
-      rh.ray.dir_x = static_cast<float>(dir.x());
-      rh.ray.dir_y = static_cast<float>(dir.y());
-      rh.ray.dir_z = static_cast<float>(dir.z());
-      rh.ray.tnear = static_cast<float>(t_near);
-      rh.ray.tfar = std::numeric_limits<float>::infinity();
-      rh.ray.mask = 0xFFFFFFFFu;
-      rh.ray.time = 0.0f;
-      rh.ray.flags = 0;
-      rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
-      rh.hit.primID = RTC_INVALID_GEOMETRY_ID;
+      RTCRayHit rh = detail::embree_ray(o, dir, t_near, std::numeric_limits<float>::infinity());
       rtcIntersect1(impl_->scene, &ctx, &rh);
       if (rh.hit.geomID != RTC_INVALID_GEOMETRY_ID) {
         t[i] = rh.ray.tfar;
