@@ -55,9 +55,15 @@ int main(int argc, char** argv) {
   std::vector<int> triangles{2500};
   int repeats = 3;
   bool cholmod = false;
-  std::string mold_path;
+  std::string mold_path, positions_path;
+  app.add_option("--positions", positions_path,
+                 "write the last run's formed vertex positions (mm, MOLD coordinates) and states, one vertex a line, "
+                 "to compare two builds' results");
   app.add_option("--triangles", triangles, "sheet resolutions (one process per value gives a clean peak RSS)");
   app.add_option("--repeats", repeats, "runs per resolution (median reported)");
+  double newton_tolerance_m = tf::sim::SimulationOptions{}.newton_tolerance_m;
+  app.add_option("--newton-tolerance-m", newton_tolerance_m,
+                 "Newton tolerance (m): to see how much of a difference between two builds' results is solver tolerance");
   app.add_flag("--cholmod", cholmod, "CHOLMOD supernodal instead of Eigen SimplicialLDLT");
   app.add_option("--mold", mold_path, "mold file (mm); default: examples/pyramid.stl if present, else a generated pyramid");
   CLI11_PARSE(app, argc, argv);
@@ -75,6 +81,7 @@ int main(int argc, char** argv) {
       tf::sim::SimulationOptions o;
       o.target_triangles = n;
       o.use_cholmod = cholmod;
+      o.newton_tolerance_m = newton_tolerance_m;
       const double load0 = load_average(), cpu0 = cpu_seconds();
       const auto t0 = std::chrono::steady_clock::now();
       last = tf::sim::simulate_forming(mold, tf::sim::Params{}, o);
@@ -83,6 +90,20 @@ int main(int argc, char** argv) {
                   r + 1, static_cast<int>(last.F.rows()), wall.back(), cpu_seconds() - cpu0,
                   last.timings.factorizations, load0, load_average());
       std::fflush(stdout);
+    }
+    for (const auto& p : last.phases)
+      std::printf("  phase %-10s %8.4f s simulated, %5d steps, %5d Newton iterations, %7.2f s wall\n", p.name.c_str(),
+                  p.simulated_time_s, p.steps, p.newton_iterations, p.wall_time_s);
+    if (!positions_path.empty()) {
+      std::FILE* f = std::fopen(positions_path.c_str(), "w");
+      if (!f) {
+        std::fprintf(stderr, "bench_sim_forming: cannot write %s\n", positions_path.c_str());
+        return 1;
+      }
+      for (Eigen::Index v = 0; v < last.formed.rows(); ++v)
+        std::fprintf(f, "%.6f %.6f %.6f %d\n", last.formed(v, 0) * 1e3, last.formed(v, 1) * 1e3,
+                     last.formed(v, 2) * 1e3, static_cast<int>(last.state[v]));
+      std::fclose(f);
     }
     rusage ru{};
     getrusage(RUSAGE_SELF, &ru);

@@ -204,7 +204,7 @@ TEST(BendingEnergy, ProjectedHingeHessianIsPsd) {
   EXPECT_EQ(R2, R);
 }
 
-// The Gauss-Newton hinge block 2k g g^T (HingePsd::kGaussNewton, used when project_psd is set)
+// The Gauss-Newton hinge block 2k g g^T (HingePsd::kGaussNewton, an option for project_psd)
 // against central differences of the exact gradient: equal where the hinge is at its rest
 // angle (the simulation's rest angles follow the current ones), off by exactly 2k delta H_theta
 // elsewhere, always PSD, and the unprojected Hessian stays the exact one.

@@ -1,9 +1,10 @@
 // The solver's Hessian shortcuts change how Newton gets there, not where it ends: a sheet
 // pulled down hard (a vacuum-like load, 2000 g) with stretching, bending and their viscous
 // terms, stepped with (a) elastic and viscous terms evaluated separately, each hinge block
-// eigen-clamped (the reference), (b) combined, eigen-clamped, (c) combined, Gauss-Newton hinge
-// blocks (the default). Same positions to well within the Newton tolerance, and the iteration
-// counts stay close.
+// eigen-clamped (the reference), (b) combined, eigen-clamped (the default), (c) combined,
+// Gauss-Newton hinge blocks (an option). Same positions to within the Newton tolerance over
+// these 10 steps, and the iteration counts stay close. (Over a whole forming run the
+// Gauss-Newton option does change the result: bending_energy.hpp, docs/PERFORMANCE.md.)
 #include <gtest/gtest.h>
 
 #include <cstdio>

@@ -36,13 +36,16 @@ enum class HingePsd {
   // one 9x9 eigen-decomposition per hinge away from its rest angles.
   kEigenClamp,
   // The Gauss-Newton block 2 K g g^T: PSD by construction, no eigen-decomposition and no
-  // H_theta. It drops 2 a H_theta, which is small in the simulation because the rest angles
-  // follow the current ones after every step (a is k times the angle change within one step);
-  // it equals the exact Hessian wherever theta = rest. Newton still converges (to the same
-  // minimiser: the gradient is exact), in a few more iterations at most.
+  // H_theta (6x cheaper assembly, docs/PERFORMANCE.md). It drops 2 a H_theta, small because the
+  // rest angles follow the current ones (a is K times the angle change within one step), and
+  // equals the exact Hessian wherever theta = rest. NOT the default: on the pyramid at 2.5K
+  // triangles its formed sheet differs from the eigen-clamped one by 0.08 mm on average (max
+  // 0.7 mm) even at a 1e-8 m Newton tolerance, and by 0.22 mm at the default 1 um, where the
+  // eigen-clamped and the previous solver agree to 1 um. Newton's slower (linear) convergence
+  // and a different path through the non-convex forming problem change the result.
   kGaussNewton,
 };
-inline constexpr HingePsd kDefaultHingePsd = HingePsd::kGaussNewton;
+inline constexpr HingePsd kDefaultHingePsd = HingePsd::kEigenClamp;
 
 // The corner of face f holding vertex v (0..2), or -1: locates a hinge edge in
 // Sheet::rest_sq_len (the hinge edge of f0 is the one opposite v2, of f1 the one opposite v3).
