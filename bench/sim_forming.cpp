@@ -2,7 +2,7 @@
 // the paper's parameters. Prints, per sheet resolution, the median wall time of repeated runs,
 // the process's peak RSS and where the time went (assembly, factorisation, contact queries,
 // line search). Run one resolution per process for a clean peak RSS:
-//   bench_sim_forming --triangles 10000 --repeats 3 [--cholmod] [--mold examples/pyramid.stl]
+//   bench_sim_forming --triangles 10000 --repeats 3 [--solver cholmod|eigen] [--mold examples/pyramid.stl]
 #include <sys/resource.h>
 
 #include <CLI/CLI.hpp>
@@ -54,7 +54,7 @@ int main(int argc, char** argv) {
   CLI::App app{"Benchmark of the forming simulation on the pyramid calibration mold"};
   std::vector<int> triangles{2500};
   int repeats = 3;
-  bool cholmod = false;
+  std::string solver = "cholmod";
   std::string mold_path, positions_path;
   app.add_option("--positions", positions_path,
                  "write the last run's formed vertex positions (mm, MOLD coordinates) and states, one vertex a line, "
@@ -64,14 +64,15 @@ int main(int argc, char** argv) {
   double newton_tolerance_m = tf::sim::SimulationOptions{}.newton_tolerance_m;
   app.add_option("--newton-tolerance-m", newton_tolerance_m,
                  "Newton tolerance (m): to see how much of a difference between two builds' results is solver tolerance");
-  app.add_flag("--cholmod", cholmod, "CHOLMOD supernodal instead of Eigen SimplicialLDLT");
+  app.add_option("--solver", solver, "cholmod (supernodal, the default) or eigen (SimplicialLDLT)")
+      ->check(CLI::IsMember({"cholmod", "eigen"}));
   app.add_option("--mold", mold_path, "mold file (mm); default: examples/pyramid.stl if present, else a generated pyramid");
   CLI11_PARSE(app, argc, argv);
   const auto bundled = std::filesystem::path(__FILE__).parent_path().parent_path() / "examples" / "pyramid.stl";
   if (mold_path.empty() && std::filesystem::exists(bundled)) mold_path = bundled.string();
   const tf::sim::Mesh mold = mold_path.empty() ? generated_pyramid() : tf::sim::load_model(mold_path);
   std::printf("mold: %s; solver: %s; repeats: %d\n", mold_path.empty() ? mold.source_path.c_str() : mold_path.c_str(),
-              cholmod ? "CHOLMOD supernodal LLT" : "Eigen SimplicialLDLT", repeats);
+              solver == "cholmod" ? "CHOLMOD supernodal LLT" : "Eigen SimplicialLDLT", repeats);
   std::printf("%9s %9s %9s %9s %9s %9s %9s %9s %7s %6s %s\n", "triangles", "median_s", "assembly", "factor",
               "linesrch", "contact", "updates", "rss_MiB", "newton", "steps", "termination");
   for (int n : triangles) {
@@ -80,7 +81,7 @@ int main(int argc, char** argv) {
     for (int r = 0; r < repeats; ++r) {
       tf::sim::SimulationOptions o;
       o.target_triangles = n;
-      o.use_cholmod = cholmod;
+      o.use_cholmod = solver == "cholmod";
       o.newton_tolerance_m = newton_tolerance_m;
       const double load0 = load_average(), cpu0 = cpu_seconds();
       const auto t0 = std::chrono::steady_clock::now();

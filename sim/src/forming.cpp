@@ -88,6 +88,14 @@ std::vector<char> vacuum_activity(const Sheet& sheet, const Eigen::VectorXd& x, 
 
 }  // namespace
 
+double vacuum_stall_time_s(const Params& params, const SimulationOptions& options) {
+  const double p = params.vacuum_pressure_kpa * 1e3;
+  if (!(options.vacuum_stall_crossings > 0) || !(p > 0)) return 0;
+  const double crossing = std::sqrt(2 * params.chamber_depth_mm * 1e-3 * params.density_kg_per_m3 *
+                                    params.sheet_thickness_mm * 1e-3 / p);
+  return options.vacuum_stall_crossings * crossing;
+}
+
 FormingResult simulate_forming(const Mesh& mold, const Params& params, const SimulationOptions& options,
                                const ProgressFn& progress) {
   const auto wall0 = Clock::now();
@@ -151,6 +159,7 @@ FormingResult simulate_forming(const Mesh& mold, const Params& params, const Sim
   int held_free = 0;      // free vertices left when the vacuum had nothing more to pull
   int stalled_free = 0;   // free vertices left when gluing stopped (vacuum_stall_time_s)
   int last_free = nv + 1;
+  const double stall_time_s = vacuum_stall_time_s(params, options);
   double last_gluing_t = 0;
   auto count_free = [&] {
     int n = 0;
@@ -175,13 +184,13 @@ FormingResult simulate_forming(const Mesh& mold, const Params& params, const Sim
     while (t < t_end - 1e-12 && !stopped) {
       if (ph.stop_when_all_glued && count_free() == 0) break;
       std::vector<char> vacuum_active;
-      if (ph.vacuum && options.vacuum_stall_time_s > 0) {
+      if (ph.vacuum && stall_time_s > 0) {
         const int nfree = count_free();
         if (nfree < last_free) {
           last_free = nfree;
           last_gluing_t = t;
         }
-        if (t - last_gluing_t >= options.vacuum_stall_time_s && 100 * nfree <= nv) {
+        if (t - last_gluing_t >= stall_time_s && 100 * nfree <= nv) {
           stalled_free = nfree;
           break;
         }
@@ -303,7 +312,7 @@ FormingResult simulate_forming(const Mesh& mold, const Params& params, const Sim
               ? "all free vertices glued but " + std::to_string(held_free) +
                     " on turned-over patches that the vacuum cannot pull onto the mold"
               : std::to_string(stalled_free) + " of " + std::to_string(nv) + " vertices still free, none glued for " +
-                    fmt_time(options.vacuum_stall_time_s) + " (webs held by their glued neighbours)";
+                    fmt_time(stall_time_s) + " (wrinkles or webs held by their glued neighbours)";
       Eigen::Vector3d at = Eigen::Vector3d::Zero();
       for (int v = 0; v < nv; ++v)
         if (sheet.state[v] == VertexState::kFree) {

@@ -83,7 +83,8 @@ std::string forming_report_json(const FormingResult& r, const Params& params, co
                  {"newton_tolerance_mm", o.newton_tolerance_m * 1e3},
                  {"max_step_relaxation_s", o.max_step_relaxation_s},
                  {"max_step_vacuum_s", o.max_step_vacuum_s},
-                 {"vacuum_stall_time_s", o.vacuum_stall_time_s},
+                 {"vacuum_stall_crossings", o.vacuum_stall_crossings},
+                 {"vacuum_stall_time_s", vacuum_stall_time_s(params, o)},
                  {"max_raise_step_mm", o.max_raise_step_m * 1e3}};
   j["warnings"] = r.warnings;
   j["parameters"] = nlohmann::ordered_json::parse(params_to_json_text(params));

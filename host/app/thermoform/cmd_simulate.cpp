@@ -20,7 +20,7 @@ struct SimulateArgs {
   std::string mold, params, out, report, thickness_png;
   int triangles = 10000;
   double max_wall_time_s = 0;
-  bool cholmod = false;
+  std::string solver = "cholmod";
 };
 
 tf::host::CommandRegistrar reg{
@@ -34,14 +34,16 @@ tf::host::CommandRegistrar reg{
       cmd.add_option("--report", a->report, "REPORT.json: phases, thickness, contact, termination, parameters");
       cmd.add_option("--thickness-png", a->thickness_png, "PNG colour map of the thickness over the flat sheet, legend in mm");
       cmd.add_option("--max-wall-time-s", a->max_wall_time_s, "stop (and write what there is) after this much wall time; 0: no limit");
-      cmd.add_flag("--cholmod", a->cholmod, "factorise with CHOLMOD (supernodal) instead of Eigen's SimplicialLDLT");
+      cmd.add_option("--solver", a->solver,
+                     "sparse Cholesky: cholmod (supernodal, OpenBLAS; default) or eigen (SimplicialLDLT)")
+          ->check(CLI::IsMember({"cholmod", "eigen"}));
       return [a]() {
         const tf::sim::Params params = a->params.empty() ? tf::sim::Params{} : tf::sim::load_params(a->params);
         const tf::sim::Mesh mold = tf::sim::load_model(a->mold);
         tf::sim::SimulationOptions opt;
         opt.target_triangles = a->triangles;
         opt.max_wall_time_s = a->max_wall_time_s;
-        opt.use_cholmod = a->cholmod;
+        opt.use_cholmod = a->solver == "cholmod";
         tf::sim::FormingResult r;
         {
           tf::host::TerminalProgress bar;

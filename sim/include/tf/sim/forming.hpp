@@ -22,11 +22,15 @@ struct SimulationOptions {
   double max_step_vacuum_s = 2e-3;
   double max_raise_step_m = 1e-3;
   double newton_tolerance_m = 1e-6;  // largest vertex move of a converged Newton iteration
-  bool use_cholmod = false;          // CHOLMOD supernodal LLT instead of Eigen's SimplicialLDLT
-  // The vacuum phase ends early when no free vertex has glued for this much simulated time
-  // while at most 1 % of the sheet's vertices are still free: what is left are webs held by
-  // their glued neighbours, which the rest of vacuum_max_time_s would only creep (0: off).
-  double vacuum_stall_time_s = 0.5;
+  // CHOLMOD supernodal LLT (with OpenBLAS: 26 s against 33 s for Eigen's SimplicialLDLT on the
+  // 10K pyramid, docs/PERFORMANCE.md) or Eigen's SimplicialLDLT.
+  bool use_cholmod = true;
+  // The vacuum phase ends early when no free vertex has glued for this many times the time
+  // the vacuum needs to pull a free sheet across the whole chamber, t = sqrt(2 d rho h0 / p)
+  // (2.2 ms for the paper's machine: 100 times is 0.22 s), while at most 1 % of the sheet's
+  // vertices are still free: what is left are wrinkles and webs held by their glued
+  // neighbours, which the rest of vacuum_max_time_s would only creep (0: off).
+  double vacuum_stall_crossings = 100;
 };
 
 struct PhaseReport {
@@ -68,6 +72,9 @@ struct FormingResult {
   Eigen::Vector3d mold_to_sim{0, 0, 0};
   double final_mold_lift_m = 0;
 };
+
+// The stall time above for these parameters (s; 0 when vacuum_stall_crossings is 0).
+double vacuum_stall_time_s(const Params& params, const SimulationOptions& options);
 
 }  // namespace tf::sim
 
