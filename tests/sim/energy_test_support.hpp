@@ -13,9 +13,20 @@
 
 #include "tf/sim/energy.hpp"
 #include "tf/sim/green_strain.hpp"
+#include "tf/sim/params.hpp"
 #include "tf/sim/sheet.hpp"
 
 namespace tf::sim::test {
+
+// The paper's sheet material (Y, nu, viscosity), spelled out so the energy tests do not move
+// when the defaults of Params do.
+inline Params paper_material() {
+  Params p;
+  p.youngs_modulus_pa = 2.75e6;
+  p.poisson_ratio = 0.35;
+  p.viscosity_s = 2.5e-5;
+  return p;
+}
 
 // An nx x ny grid of squares of side `cell` (metres), each split along alternating diagonals,
 // faces CCW seen from +z, in the plane z = 0; thickness h0; border vertices clamped.

@@ -17,13 +17,6 @@ using namespace tf::sim::test;
 using V3 = Eigen::Vector3d;
 
 namespace {
-Params material() {
-  Params p;
-  p.youngs_modulus_pa = 2.75e6;
-  p.poisson_ratio = 0.35;
-  return p;
-}
-
 // Hinge along x: left face (x0, x1, x2) in the plane z = 0 (normal +z), x3 rotated by phi
 // about the edge from its flat position (0.5, -1, 0) towards +z.
 void folded_hinge(double phi, V3 x[4]) {
@@ -110,7 +103,7 @@ TEST(DihedralAngle, GradientAndHessianExactAtAndNearFlat) {
 TEST(BendingEnergy, SingleHingeValueMatchesFormula) {
   Sheet s = grid_sheet(1, 1, 0.01, 1e-3);  // two faces, one hinge along the diagonal
   ASSERT_EQ(s.hinges.size(), 1u);
-  const Params p = material();
+  const Params p = paper_material();
   BendingEnergy E(s, p);
   Eigen::VectorXd x = flatten(s.X_flat);
   const Hinge& h = s.hinges[0];
@@ -130,7 +123,7 @@ TEST(BendingEnergy, GradientAndHessianMatchCentralDifferences) {
   Sheet s = grid_sheet(3, 3, 0.01, 1e-3);
   for (int f = 0; f < s.num_faces(); ++f) s.thickness[f] = 1e-3 * (0.8 + 0.03 * f);
   for (int e = 0; e < static_cast<int>(s.hinges.size()); ++e) s.rest_angle[e] = 0.05 * ((e % 7) - 3);
-  BendingEnergy E(s, material());
+  BendingEnergy E(s, paper_material());
   for (unsigned seed = 1; seed <= 4; ++seed) {
     const FdErrors err = finite_difference_errors(E, perturbed(s, 2e-3, seed), 1e-7);
     EXPECT_LT(err.gradient, 1e-6) << seed;
@@ -140,7 +133,7 @@ TEST(BendingEnergy, GradientAndHessianMatchCentralDifferences) {
 
 TEST(BendingEnergy, FlatAndNearFlatStates) {
   Sheet s = grid_sheet(3, 3, 0.01, 1e-3);
-  BendingEnergy E(s, material());
+  BendingEnergy E(s, paper_material());
   const Eigen::VectorXd flat = flatten(s.X_flat);
   // Exactly flat, rest angles zero: no energy, no force, Hessian 2k g g^T (PSD, nonzero).
   Eigen::VectorXd g = Eigen::VectorXd::Zero(flat.size());
@@ -162,7 +155,7 @@ TEST(BendingEnergy, FlatAndNearFlatStates) {
 
 TEST(BendingEnergy, ZeroEnergyAndForceUnderRigidMotion) {
   Sheet s = grid_sheet(3, 3, 0.01, 1e-3);
-  BendingEnergy E(s, material());
+  BendingEnergy E(s, paper_material());
   const Eigen::VectorXd y = perturbed(s, 2e-3, 9);
   // Rest angles of the deformed state: rigid motions of it carry no energy.
   for (int e = 0; e < static_cast<int>(s.hinges.size()); ++e) {

@@ -15,14 +15,6 @@ using namespace tf::sim;
 using namespace tf::sim::test;
 
 namespace {
-Params material() {
-  Params p;
-  p.youngs_modulus_pa = 2.75e6;
-  p.poisson_ratio = 0.35;
-  p.viscosity_s = 2.5e-5;
-  return p;
-}
-
 // A sheet with a non-trivial rest state: rest lengths 3 % shorter than flat (so the flat
 // state is stretched), rest angles varying, thickness varying per face.
 Sheet shaped_sheet() {
@@ -55,7 +47,7 @@ double min_eigenvalue_ratio(const Eigen::MatrixXd& H) {
 
 TEST(CombinedMembrane, EqualsTheSumOfElasticAndViscousTerms) {
   const Sheet s = shaped_sheet();
-  const Params p = material();
+  const Params p = paper_material();
   const Eigen::VectorXd xk = perturbed(s, 5e-4, 1), x = perturbed(s, 1e-3, 2);
   const MembraneEnergy E(s, p);
   const ViscousMembraneEnergy V(s, p, 1e-4, xk);  // o/dt = 0.25: both parts matter
@@ -72,7 +64,7 @@ TEST(CombinedMembrane, EqualsTheSumOfElasticAndViscousTerms) {
 
 TEST(CombinedMembrane, ProjectedEqualsSeparateWhereNothingIsCompressedAndIsPsdWhereSomethingIs) {
   const Sheet s = shaped_sheet();
-  const Params p = material();
+  const Params p = paper_material();
   const MembraneEnergy E(s, p);
   // Flat sheet, rest 3 % shorter: every edge stretched in both parts (the viscous reference is
   // a copy of the flat state shrunk by 1 %), so no block is projected.
@@ -95,7 +87,7 @@ TEST(CombinedMembrane, ProjectedEqualsSeparateWhereNothingIsCompressedAndIsPsdWh
 
 TEST(CombinedBending, EqualsTheSumOfElasticAndViscousTerms) {
   const Sheet s = shaped_sheet();
-  const Params p = material();
+  const Params p = paper_material();
   const Eigen::VectorXd xk = perturbed(s, 5e-4, 3), x = perturbed(s, 1e-3, 5);
   const BendingEnergy E(s, p);
   const ViscousBendingEnergy V(s, p, 1e-5, xk);  // o/dt = 2.5
@@ -112,7 +104,7 @@ TEST(CombinedBending, EqualsTheSumOfElasticAndViscousTerms) {
 
 TEST(CombinedBending, ProjectedBlocksArePsdForBothProjections) {
   Sheet s = shaped_sheet();
-  const Params p = material();
+  const Params p = paper_material();
   const Eigen::VectorXd xk = perturbed(s, 1e-3, 6), x = perturbed(s, 2e-3, 7);
   for (HingePsd psd : {HingePsd::kEigenClamp, HingePsd::kGaussNewton}) {
     const BendingEnergy E(s, p, psd);
@@ -141,7 +133,7 @@ TEST(CombinedBending, ProjectedBlocksArePsdForBothProjections) {
 
 TEST(CombineTerms, PairsElasticWithViscousOfTheSameSheetAndKeepsTheRestInOrder) {
   const Sheet s = shaped_sheet(), other = shaped_sheet();
-  const Params p = material();
+  const Params p = paper_material();
   const Eigen::VectorXd xk = flatten(s.X_flat);
   const MembraneEnergy m(s, p);
   const BendingEnergy b(s, p);

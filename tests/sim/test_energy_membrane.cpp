@@ -11,15 +11,6 @@
 using namespace tf::sim;
 using namespace tf::sim::test;
 
-namespace {
-Params material() {
-  Params p;
-  p.youngs_modulus_pa = 2.75e6;
-  p.poisson_ratio = 0.35;
-  return p;
-}
-}  // namespace
-
 TEST(MembraneEnergy, UniaxialStretchMatchesClosedForm) {
   // One right triangle (legs 1 cm), stretched by lambda along x with y held: eps = diag(e, 0),
   // e = (lambda^2 - 1) / 2, W = 1/2 A Y h / (1 - nu^2) e^2 (tr eps^2 = tr(eps)^2 = e^2).
@@ -27,7 +18,7 @@ TEST(MembraneEnergy, UniaxialStretchMatchesClosedForm) {
   s.F.conservativeResize(1, 3);
   s.rest_sq_len.conservativeResize(1, 3);
   s.thickness.conservativeResize(1);
-  const Params p = material();
+  const Params p = paper_material();
   MembraneEnergy E(s, p);
   Eigen::VectorXd x = flatten(s.X_flat);
   const double lambda = 1.3;
@@ -41,7 +32,7 @@ TEST(MembraneEnergy, UniaxialStretchMatchesClosedForm) {
 TEST(MembraneEnergy, EquibiaxialStretchMatchesClosedForm) {
   // eps = e I: tr eps^2 = 2 e^2, (tr eps)^2 = 4 e^2 -> W = 1/2 A Y h / (1 - nu^2) e^2 (2 + 2 nu).
   Sheet s = grid_sheet(3, 2, 0.01, 1e-3);
-  const Params p = material();
+  const Params p = paper_material();
   MembraneEnergy E(s, p);
   const double lambda = 1.1;
   const Eigen::VectorXd x = flatten(s.X_flat) * lambda;
@@ -58,7 +49,7 @@ TEST(MembraneEnergy, GradientAndHessianMatchCentralDifferences) {
     s.thickness[f] = 1e-3 * (0.7 + 0.05 * f);
     s.rest_sq_len.row(f) *= 1.0 + 0.02 * (f % 5);
   }
-  MembraneEnergy E(s, material());
+  MembraneEnergy E(s, paper_material());
   for (unsigned seed = 1; seed <= 5; ++seed) {
     const Eigen::VectorXd x = perturbed(s, 2e-3, seed);
     const FdErrors err = finite_difference_errors(E, x, 1e-7);
@@ -70,7 +61,7 @@ TEST(MembraneEnergy, GradientAndHessianMatchCentralDifferences) {
 
 TEST(MembraneEnergy, ZeroEnergyAndForceUnderRigidMotion) {
   Sheet s = grid_sheet(4, 3, 0.01, 1e-3);
-  MembraneEnergy E(s, material());
+  MembraneEnergy E(s, paper_material());
   const Eigen::VectorXd x0 = flatten(s.X_flat);
   const Eigen::VectorXd x = rigidly_moved(x0, some_rotation(0.9, {1, 2, 3}), {0.3, -0.2, 0.15});
   Eigen::VectorXd g = Eigen::VectorXd::Zero(x.size());
@@ -89,7 +80,7 @@ TEST(MembraneEnergy, ZeroEnergyAndForceUnderRigidMotion) {
 
 TEST(MembraneEnergy, SeesTheSheetsRestShapeAndThicknessUpdates) {
   Sheet s = grid_sheet(2, 2, 0.01, 1e-3);
-  MembraneEnergy E(s, material());
+  MembraneEnergy E(s, paper_material());
   const Eigen::VectorXd x = flatten(s.X_flat) * 1.05;
   const double e1 = E.evaluate(x, nullptr, nullptr, false);
   s.thickness *= 2.0;
@@ -99,7 +90,7 @@ TEST(MembraneEnergy, SeesTheSheetsRestShapeAndThicknessUpdates) {
 }
 
 TEST(PsdProjection, ProjectedMembraneHessianIsPsdAndPsdBlocksStayUnchanged) {
-  const Params p = material();
+  const Params p = paper_material();
   const Eigen::Vector3d rest(2e-4, 1e-4, 1e-4);  // right triangle, legs 1 cm
   const Eigen::Matrix3d Q = membrane_quadratic_form(rest, p.youngs_modulus_pa * 1e-3, p.poisson_ratio);
   const Vec3 x0(0, 0, 0), x1(0.01, 0, 0), x2(0, 0.01, 0);
@@ -132,7 +123,7 @@ TEST(PsdProjection, ProjectedMembraneHessianIsPsdAndPsdBlocksStayUnchanged) {
 
 TEST(PsdProjection, AssembledProjectedHessianIsPsd) {
   Sheet s = grid_sheet(3, 3, 0.01, 1e-3);
-  MembraneEnergy E(s, material());
+  MembraneEnergy E(s, paper_material());
   const Eigen::VectorXd x = perturbed(s, 3e-3, 11) * 0.9;  // compressed: indefinite blocks
   const Eigen::MatrixXd H = dense_hessian(E, x, false);
   const Eigen::MatrixXd P = dense_hessian(E, x, true);

@@ -14,14 +14,6 @@ using namespace tf::sim;
 using namespace tf::sim::test;
 
 namespace {
-Params material() {
-  Params p;
-  p.youngs_modulus_pa = 2.75e6;
-  p.poisson_ratio = 0.35;
-  p.viscosity_s = 2.5e-5;
-  return p;
-}
-
 // A copy of s whose elastic rest state is the configuration x (lengths and angles).
 Sheet rest_at(const Sheet& s, const Eigen::VectorXd& x) {
   Sheet r = s;
@@ -40,7 +32,7 @@ Sheet rest_at(const Sheet& s, const Eigen::VectorXd& x) {
 
 TEST(ViscousMembrane, EqualsScaledElasticEnergyWithPreviousStepAsRest) {
   Sheet s = grid_sheet(3, 3, 0.01, 1e-3);
-  const Params p = material();
+  const Params p = paper_material();
   const double dt = 1e-3;
   const Eigen::VectorXd xk = perturbed(s, 1e-3, 1), x = perturbed(s, 1e-3, 2);
   ViscousMembraneEnergy V(s, p, dt, xk);
@@ -61,7 +53,7 @@ TEST(ViscousMembrane, EqualsScaledElasticEnergyWithPreviousStepAsRest) {
 TEST(ViscousMembrane, ZeroAtPreviousConfigurationAndFiniteDifferences) {
   Sheet s = grid_sheet(3, 3, 0.01, 1e-3);
   const Eigen::VectorXd xk = perturbed(s, 1e-3, 3);
-  ViscousMembraneEnergy V(s, material(), 2e-3, xk);
+  ViscousMembraneEnergy V(s, paper_material(), 2e-3, xk);
   Eigen::VectorXd g = Eigen::VectorXd::Zero(xk.size());
   EXPECT_LT(std::abs(V.evaluate(xk, &g, nullptr, false)), 1e-18);
   EXPECT_LT(g.norm(), 1e-12);
@@ -72,7 +64,7 @@ TEST(ViscousMembrane, ZeroAtPreviousConfigurationAndFiniteDifferences) {
 
 TEST(ViscousBending, EqualsScaledElasticEnergyWithPreviousStepAsRest) {
   Sheet s = grid_sheet(3, 3, 0.01, 1e-3);
-  const Params p = material();
+  const Params p = paper_material();
   const double dt = 4e-3;
   const Eigen::VectorXd xk = perturbed(s, 1e-3, 5), x = perturbed(s, 1e-3, 6);
   ViscousBendingEnergy V(s, p, dt, xk);
@@ -93,10 +85,10 @@ TEST(ViscousBending, EqualsScaledElasticEnergyWithPreviousStepAsRest) {
 TEST(ViscousEnergy, BadReferenceIsAnError) {
   Sheet s = grid_sheet(2, 2, 0.01, 1e-3);
   const Eigen::VectorXd x = flatten(s.X_flat);
-  EXPECT_THROW(ViscousMembraneEnergy(s, material(), 0.0, x), Error);
-  EXPECT_THROW(ViscousBendingEnergy(s, material(), -1.0, x), Error);
-  EXPECT_THROW(ViscousMembraneEnergy(s, material(), 1e-3, Eigen::VectorXd::Zero(5)), Error);
+  EXPECT_THROW(ViscousMembraneEnergy(s, paper_material(), 0.0, x), Error);
+  EXPECT_THROW(ViscousBendingEnergy(s, paper_material(), -1.0, x), Error);
+  EXPECT_THROW(ViscousMembraneEnergy(s, paper_material(), 1e-3, Eigen::VectorXd::Zero(5)), Error);
   Eigen::VectorXd collapsed = x;
   collapsed.setZero();  // every face degenerate
-  EXPECT_THROW(ViscousMembraneEnergy(s, material(), 1e-3, collapsed), Error);
+  EXPECT_THROW(ViscousMembraneEnergy(s, paper_material(), 1e-3, collapsed), Error);
 }
