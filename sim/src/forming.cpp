@@ -58,10 +58,10 @@ struct Phase {
 // side, no farther than the chamber is deep (a ray from the vertex along -normal, the
 // direction the pressure pulls, meets them before a wall): the evacuated air is between the
 // sheet and the mold, and no gap between them is deeper than the chamber. A patch the
-// pressure would drive anywhere else is one that has turned over (passed through the sheet or the mold
-// between two glued rings, a web at an undercut): on the real machine the air there is on
-// the atmosphere side, and the constant pull on it, against a membrane that creeps without
-// limit, would blow it out of the machine. Clamped and glued vertices stay active (they are
+// pressure would drive anywhere else is one that has turned over (passed through the sheet
+// or the mold between two glued rings, a web at an undercut): on the real machine the air
+// there is on the atmosphere side, and the constant pull on it, against a membrane that
+// creeps without limit, would blow it out of the machine. Clamped and glued vertices stay active (they are
 // prescribed; keeping them leaves every free vertex's ring closed).
 std::vector<char> vacuum_activity(const Sheet& sheet, const Eigen::VectorXd& x, const MoldContact& contact,
                                   double lift, double reach, int* inactive_free) {
