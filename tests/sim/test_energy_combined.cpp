@@ -39,6 +39,19 @@ Separate sum_of(const EnergyTerm& a, const EnergyTerm& b, const Eigen::VectorXd&
   return r;
 }
 
+// The combined term C of E and V: value, gradient and unprojected Hessian equal the separate
+// sum to round-off, and its derivatives match central differences.
+void expect_equals_sum(const EnergyTerm& C, const EnergyTerm& E, const EnergyTerm& V, const Eigen::VectorXd& x) {
+  const Separate sep = sum_of(E, V, x, false);
+  Eigen::VectorXd g = Eigen::VectorXd::Zero(x.size());
+  EXPECT_NEAR(C.evaluate(x, &g, nullptr, false), sep.value, 1e-12 * sep.value);
+  EXPECT_LT((g - sep.grad).norm(), 1e-12 * sep.grad.norm());
+  EXPECT_LT((dense_hessian(C, x, false) - sep.hess).norm(), 1e-12 * sep.hess.norm());
+  const FdErrors err = finite_difference_errors(C, x, 1e-8);
+  EXPECT_LT(err.gradient, 1e-6);
+  EXPECT_LT(err.hessian, 1e-5);
+}
+
 double min_eigenvalue_ratio(const Eigen::MatrixXd& H) {
   Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(H);
   return eig.eigenvalues()[0] / eig.eigenvalues().cwiseAbs().maxCoeff();
@@ -52,14 +65,7 @@ TEST(CombinedMembrane, EqualsTheSumOfElasticAndViscousTerms) {
   const MembraneEnergy E(s, p);
   const ViscousMembraneEnergy V(s, p, 1e-4, xk);  // o/dt = 0.25: both parts matter
   const CombinedMembraneEnergy C(E, V);
-  const Separate sep = sum_of(E, V, x, false);
-  Eigen::VectorXd g = Eigen::VectorXd::Zero(x.size());
-  EXPECT_NEAR(C.evaluate(x, &g, nullptr, false), sep.value, 1e-12 * sep.value);
-  EXPECT_LT((g - sep.grad).norm(), 1e-12 * sep.grad.norm());
-  EXPECT_LT((dense_hessian(C, x, false) - sep.hess).norm(), 1e-12 * sep.hess.norm());
-  const FdErrors err = finite_difference_errors(C, x, 1e-8);
-  EXPECT_LT(err.gradient, 1e-6);
-  EXPECT_LT(err.hessian, 1e-5);
+  expect_equals_sum(C, E, V, x);
 }
 
 TEST(CombinedMembrane, ProjectedEqualsSeparateWhereNothingIsCompressedAndIsPsdWhereSomethingIs) {
@@ -92,14 +98,7 @@ TEST(CombinedBending, EqualsTheSumOfElasticAndViscousTerms) {
   const BendingEnergy E(s, p);
   const ViscousBendingEnergy V(s, p, 1e-5, xk);  // o/dt = 2.5
   const CombinedBendingEnergy C(E, V);
-  const Separate sep = sum_of(E, V, x, false);
-  Eigen::VectorXd g = Eigen::VectorXd::Zero(x.size());
-  EXPECT_NEAR(C.evaluate(x, &g, nullptr, false), sep.value, 1e-12 * sep.value);
-  EXPECT_LT((g - sep.grad).norm(), 1e-12 * sep.grad.norm());
-  EXPECT_LT((dense_hessian(C, x, false) - sep.hess).norm(), 1e-12 * sep.hess.norm());
-  const FdErrors err = finite_difference_errors(C, x, 1e-8);
-  EXPECT_LT(err.gradient, 1e-6);
-  EXPECT_LT(err.hessian, 1e-5);
+  expect_equals_sum(C, E, V, x);
 }
 
 TEST(CombinedBending, ProjectedBlocksArePsdForBothProjections) {
