@@ -66,19 +66,13 @@ struct Phase {
 std::vector<char> vacuum_activity(const Sheet& sheet, const Eigen::VectorXd& x, const MoldContact& contact,
                                   double lift, double reach, int* inactive_free) {
   const int nv = sheet.num_vertices();
-  std::vector<Eigen::Vector3d> normal(nv, Eigen::Vector3d::Zero());
-  for (int f = 0; f < sheet.num_faces(); ++f) {
-    const Eigen::Vector3d a = x.segment<3>(3 * sheet.F(f, 0)), b = x.segment<3>(3 * sheet.F(f, 1)),
-                          c = x.segment<3>(3 * sheet.F(f, 2));
-    const Eigen::Vector3d n = (b - a).cross(c - a);
-    for (int k = 0; k < 3; ++k) normal[sheet.F(f, k)] += n;
-  }
+  const Vertices normal = vertex_normals(unflatten(x), sheet.F);
   std::vector<char> active(nv, 1);
   *inactive_free = 0;
   for (int v = 0; v < nv; ++v) {
     if (sheet.state[v] != VertexState::kFree) continue;
     const Eigen::Vector3d origin = x.segment<3>(3 * v) - Eigen::Vector3d(0, 0, lift);
-    if (!contact.ray_hits(origin, -normal[v], reach)) {
+    if (!contact.ray_hits(origin, -normal.row(v).transpose(), reach)) {
       active[v] = 0;
       ++*inactive_free;
     }

@@ -25,22 +25,6 @@ constexpr int kBandRows = 32;
 
 std::string model_name(const Mesh& m) { return m.source_path.empty() ? std::string("model") : m.source_path; }
 
-// Area-weighted vertex normals of the formed sheet; faces are CCW seen from +z on the flat
-// sheet, so these point away from the mold (up where the sheet lies flat).
-Vertices vertex_normals(const Vertices& V, const Faces& F) {
-  Vertices N = Vertices::Zero(V.rows(), 3);
-  for (Eigen::Index f = 0; f < F.rows(); ++f) {
-    const Eigen::Vector3d a = V.row(F(f, 0)), b = V.row(F(f, 1)), c = V.row(F(f, 2));
-    const Eigen::RowVector3d n = (b - a).cross(c - a).transpose();
-    for (int k = 0; k < 3; ++k) N.row(F(f, k)) += n;
-  }
-  for (Eigen::Index i = 0; i < V.rows(); ++i) {
-    const double l = N.row(i).norm();
-    if (l > 0) N.row(i) /= l;
-  }
-  return N;
-}
-
 void check_sheet(const SheetCorrespondence& s) {
   if (s.F.rows() == 0) throw Error("formed sheet: no triangles");
   if (s.flat_mm.rows() != s.formed_m.rows())

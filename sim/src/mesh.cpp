@@ -1,5 +1,6 @@
 #include "tf/sim/mesh.hpp"
 
+#include <Eigen/Geometry>
 #include <cmath>
 #include <limits>
 
@@ -36,6 +37,20 @@ Bounds bounds(const Vertices& V) {
     b.max = b.max.cwiseMax(V.row(i).transpose());
   }
   return b;
+}
+
+Vertices vertex_normals(const Vertices& V, const Faces& F) {
+  Vertices N = Vertices::Zero(V.rows(), 3);
+  for (Eigen::Index f = 0; f < F.rows(); ++f) {
+    const Eigen::Vector3d a = V.row(F(f, 0)), b = V.row(F(f, 1)), c = V.row(F(f, 2));
+    const Eigen::RowVector3d n = (b - a).cross(c - a).transpose();
+    for (int k = 0; k < 3; ++k) N.row(F(f, k)) += n;
+  }
+  for (Eigen::Index i = 0; i < V.rows(); ++i) {
+    const double l = N.row(i).norm();
+    if (l > 0) N.row(i) /= l;
+  }
+  return N;
 }
 
 }  // namespace tf::sim

@@ -57,4 +57,9 @@ struct Bounds {
 };
 Bounds bounds(const Vertices& V);
 
+// Area-weighted unit vertex normals (the sum of the incident faces' (b - a) x (c - a),
+// normalised; zero for a vertex without area). For the sheet, whose faces are CCW seen from
+// +z when flat, they point away from the mold.
+Vertices vertex_normals(const Vertices& V, const Faces& F);
+
 }  // namespace tf::sim
