@@ -16,13 +16,13 @@
 #include <string>
 #include <vector>
 
-#include "tf/sim/bending_energy.hpp"
-#include "tf/sim/combined_energy.hpp"
-#include "tf/sim/external_energy.hpp"
-#include "tf/sim/membrane_energy.hpp"
-#include "tf/sim/plasticity.hpp"
-#include "tf/sim/sheet_mesh.hpp"
-#include "tf/sim/viscous_energy.hpp"
+#include "tf/sim/forming/bending_energy.hpp"
+#include "tf/sim/forming/combined_energy.hpp"
+#include "tf/sim/forming/external_energy.hpp"
+#include "tf/sim/forming/membrane_energy.hpp"
+#include "tf/sim/forming/plasticity.hpp"
+#include "tf/sim/forming/sheet_mesh.hpp"
+#include "tf/sim/forming/viscous_energy.hpp"
 
 using namespace tf::sim;
 using Clock = std::chrono::steady_clock;

@@ -13,9 +13,9 @@
 #include <string>
 #include <vector>
 
-#include "tf/sim/example_molds.hpp"
-#include "tf/sim/mesh_io.hpp"
-#include "tf/sim/mesh_validate.hpp"
+#include "tf/sim/mold/example_molds.hpp"
+#include "tf/sim/mesh/mesh_io.hpp"
+#include "tf/sim/mesh/mesh_validate.hpp"
 
 using namespace tf::sim;
 using Clock = std::chrono::steady_clock;

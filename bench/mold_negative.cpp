@@ -10,9 +10,9 @@
 #include <ctime>
 #include <vector>
 
-#include "tf/sim/mold.hpp"
-#include "tf/sim/mold_boolean.hpp"
-#include "tf/sim/mold_shapes.hpp"
+#include "tf/sim/mold/mold.hpp"
+#include "tf/sim/mold/mold_boolean.hpp"
+#include "tf/sim/mold/mold_shapes.hpp"
 
 namespace {
 double median(std::vector<double> v) {

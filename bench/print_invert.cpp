@@ -15,8 +15,8 @@
 #include <string>
 #include <vector>
 
-#include "tf/sim/invert.hpp"
-#include "tf/sim/render.hpp"
+#include "tf/sim/print/invert.hpp"
+#include "tf/sim/print/render.hpp"
 
 using namespace tf::sim;
 

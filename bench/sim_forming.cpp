@@ -13,9 +13,9 @@
 #include <filesystem>
 #include <vector>
 
-#include "tf/sim/forming.hpp"
-#include "tf/sim/forming_output.hpp"
-#include "tf/sim/mesh_io.hpp"
+#include "tf/sim/forming/forming.hpp"
+#include "tf/sim/forming/forming_output.hpp"
+#include "tf/sim/mesh/mesh_io.hpp"
 
 namespace {
 

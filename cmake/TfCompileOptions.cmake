@@ -13,10 +13,11 @@ if(TF_SANITIZE)
 endif()
 
 # tf_library(NAME FOLDER [PUBLIC deps...] [PRIVATE deps...]): a folder's library from every
-# FOLDER/src/*.cpp, with its public headers under FOLDER/include/tf/<ns>/.
+# .cpp under FOLDER/src/ (sub-folders included, e.g. sim/src/forming/), with its public headers
+# under FOLDER/include/tf/<ns>/ and FOLDER/src/ as the root of its private headers.
 function(tf_library name)
   cmake_parse_arguments(ARG "" "" "PUBLIC;PRIVATE" ${ARGN})
-  file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
+  file(GLOB_RECURSE sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
   if(NOT sources)
     # A folder whose issue has not landed yet is headers only.
     add_library(${name} INTERFACE)
@@ -25,7 +26,8 @@ function(tf_library name)
     return()
   endif()
   add_library(${name} STATIC ${sources})
-  target_include_directories(${name} PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+  target_include_directories(${name} PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include
+                                     PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
   target_link_libraries(${name} PUBLIC ${ARG_PUBLIC} PRIVATE ${ARG_PRIVATE} tf_warnings tf_sanitizers)
   set_target_properties(${name} PROPERTIES POSITION_INDEPENDENT_CODE ON)
 endfunction()

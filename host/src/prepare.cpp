@@ -9,14 +9,14 @@
 
 #include "tf/host/prepare_placement.hpp"
 #include "tf/sim/error.hpp"
-#include "tf/sim/forming.hpp"
-#include "tf/sim/forming_output.hpp"
-#include "tf/sim/image_io.hpp"
-#include "tf/sim/mesh_io.hpp"
-#include "tf/sim/mesh_validate.hpp"
-#include "tf/sim/placement.hpp"
-#include "tf/sim/render.hpp"
-#include "tf/sim/thickness_map.hpp"
+#include "tf/sim/forming/forming.hpp"
+#include "tf/sim/forming/forming_output.hpp"
+#include "tf/sim/mesh/image_io.hpp"
+#include "tf/sim/mesh/mesh_io.hpp"
+#include "tf/sim/mesh/mesh_validate.hpp"
+#include "tf/sim/mesh/placement.hpp"
+#include "tf/sim/print/render.hpp"
+#include "tf/sim/forming/thickness_map.hpp"
 
 namespace tf::host {
 

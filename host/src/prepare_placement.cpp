@@ -7,7 +7,7 @@
 #include <utility>
 
 #include "tf/sim/error.hpp"
-#include "tf/sim/mesh_io.hpp"
+#include "tf/sim/mesh/mesh_io.hpp"
 
 namespace tf::host {
 

@@ -7,7 +7,7 @@
 #include <sstream>
 
 #include "tf/sim/error.hpp"
-#include "tf/sim/print_output.hpp"
+#include "tf/sim/print/print_output.hpp"
 
 namespace tf::host {
 

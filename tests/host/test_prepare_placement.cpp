@@ -14,9 +14,9 @@
 #include "tf/host/prepare.hpp"
 #include "tf/host/prepare_placement.hpp"
 #include "tf/sim/error.hpp"
-#include "tf/sim/image_io.hpp"
-#include "tf/sim/mesh_io.hpp"
-#include "tf/sim/print_output.hpp"
+#include "tf/sim/mesh/image_io.hpp"
+#include "tf/sim/mesh/mesh_io.hpp"
+#include "tf/sim/print/print_output.hpp"
 
 using namespace tf;
 namespace fs = std::filesystem;

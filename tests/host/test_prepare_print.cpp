@@ -17,9 +17,9 @@
 #include "tf/host/prepare.hpp"
 #include "tf/host/prepare_print.hpp"
 #include "tf/sim/error.hpp"
-#include "tf/sim/image_io.hpp"
-#include "tf/sim/print_output.hpp"
-#include "tf/sim/render.hpp"
+#include "tf/sim/mesh/image_io.hpp"
+#include "tf/sim/print/print_output.hpp"
+#include "tf/sim/print/render.hpp"
 
 using namespace tf;
 namespace fs = std::filesystem;

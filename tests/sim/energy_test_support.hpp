@@ -11,10 +11,10 @@
 #include <random>
 #include <utility>
 
-#include "tf/sim/energy.hpp"
-#include "tf/sim/green_strain.hpp"
+#include "tf/sim/forming/energy.hpp"
+#include "tf/sim/forming/green_strain.hpp"
 #include "tf/sim/params.hpp"
-#include "tf/sim/sheet.hpp"
+#include "tf/sim/forming/sheet.hpp"
 
 namespace tf::sim::test {
 

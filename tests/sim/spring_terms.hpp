@@ -6,8 +6,8 @@
 #include <utility>
 #include <vector>
 
-#include "tf/sim/energy.hpp"
-#include "tf/sim/sheet.hpp"
+#include "tf/sim/forming/energy.hpp"
+#include "tf/sim/forming/sheet.hpp"
 
 namespace tf::sim::testing {
 

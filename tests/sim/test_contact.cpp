@@ -5,7 +5,7 @@
 #include <cmath>
 #include <random>
 
-#include "tf/sim/contact.hpp"
+#include "tf/sim/forming/contact.hpp"
 
 namespace tf::sim {
 namespace {

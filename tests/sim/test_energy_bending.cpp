@@ -8,9 +8,9 @@
 #include <random>
 
 #include "energy_test_support.hpp"
-#include "tf/sim/bending_energy.hpp"
-#include "tf/sim/dihedral_angle.hpp"
-#include "tf/sim/psd_projection.hpp"
+#include "tf/sim/forming/bending_energy.hpp"
+#include "tf/sim/forming/dihedral_angle.hpp"
+#include "tf/sim/forming/psd_projection.hpp"
 
 using namespace tf::sim;
 using namespace tf::sim::test;

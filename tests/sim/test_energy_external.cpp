@@ -6,7 +6,7 @@
 
 #include "energy_test_support.hpp"
 #include "tf/sim/error.hpp"
-#include "tf/sim/external_energy.hpp"
+#include "tf/sim/forming/external_energy.hpp"
 
 using namespace tf::sim;
 using namespace tf::sim::test;

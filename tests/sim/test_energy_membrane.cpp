@@ -5,8 +5,8 @@
 #include <Eigen/Eigenvalues>
 
 #include "energy_test_support.hpp"
-#include "tf/sim/membrane_energy.hpp"
-#include "tf/sim/psd_projection.hpp"
+#include "tf/sim/forming/membrane_energy.hpp"
+#include "tf/sim/forming/psd_projection.hpp"
 
 using namespace tf::sim;
 using namespace tf::sim::test;

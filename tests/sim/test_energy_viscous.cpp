@@ -4,11 +4,11 @@
 #include <gtest/gtest.h>
 
 #include "energy_test_support.hpp"
-#include "tf/sim/bending_energy.hpp"
-#include "tf/sim/dihedral_angle.hpp"
+#include "tf/sim/forming/bending_energy.hpp"
+#include "tf/sim/forming/dihedral_angle.hpp"
 #include "tf/sim/error.hpp"
-#include "tf/sim/membrane_energy.hpp"
-#include "tf/sim/viscous_energy.hpp"
+#include "tf/sim/forming/membrane_energy.hpp"
+#include "tf/sim/forming/viscous_energy.hpp"
 
 using namespace tf::sim;
 using namespace tf::sim::test;

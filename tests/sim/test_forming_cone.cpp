@@ -9,7 +9,7 @@
 #include <cstdio>
 #include <vector>
 
-#include "tf/sim/forming.hpp"
+#include "tf/sim/forming/forming.hpp"
 
 namespace tf::sim {
 namespace {

@@ -6,7 +6,7 @@
 #include <string>
 
 #include "tf/sim/error.hpp"
-#include "tf/sim/forming.hpp"
+#include "tf/sim/forming/forming.hpp"
 
 namespace tf::sim {
 namespace {

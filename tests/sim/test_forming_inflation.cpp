@@ -11,10 +11,10 @@
 #include <cmath>
 #include <cstdio>
 
-#include "tf/sim/external_energy.hpp"
-#include "tf/sim/integrator.hpp"
-#include "tf/sim/membrane_energy.hpp"
-#include "tf/sim/sheet_mesh.hpp"
+#include "tf/sim/forming/external_energy.hpp"
+#include "tf/sim/forming/integrator.hpp"
+#include "tf/sim/forming/membrane_energy.hpp"
+#include "tf/sim/forming/sheet_mesh.hpp"
 
 namespace tf::sim {
 namespace {

@@ -6,8 +6,8 @@
 #include <cmath>
 #include <cstdio>
 
-#include "tf/sim/contact.hpp"
-#include "tf/sim/forming.hpp"
+#include "tf/sim/forming/contact.hpp"
+#include "tf/sim/forming/forming.hpp"
 
 namespace tf::sim {
 namespace {

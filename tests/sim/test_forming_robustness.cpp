@@ -10,14 +10,14 @@
 #include <filesystem>
 
 #include "energy_test_support.hpp"
-#include "tf/sim/admissible_step.hpp"
-#include "tf/sim/contact.hpp"
+#include "tf/sim/forming/admissible_step.hpp"
+#include "tf/sim/forming/contact.hpp"
 #include "tf/sim/error.hpp"
-#include "tf/sim/external_energy.hpp"
-#include "tf/sim/forming.hpp"
-#include "tf/sim/mesh_io.hpp"
-#include "tf/sim/placement.hpp"
-#include "tf/sim/thickness_map.hpp"
+#include "tf/sim/forming/external_energy.hpp"
+#include "tf/sim/forming/forming.hpp"
+#include "tf/sim/mesh/mesh_io.hpp"
+#include "tf/sim/mesh/placement.hpp"
+#include "tf/sim/forming/thickness_map.hpp"
 
 using namespace tf::sim;
 using namespace tf::sim::test;

@@ -5,7 +5,7 @@
 #include <random>
 
 #include "tf/sim/error.hpp"
-#include "tf/sim/green_strain.hpp"
+#include "tf/sim/forming/green_strain.hpp"
 
 using namespace tf::sim;
 

@@ -8,8 +8,8 @@
 
 #include "spring_terms.hpp"
 #include "tf/sim/error.hpp"
-#include "tf/sim/integrator.hpp"
-#include "tf/sim/sheet_mesh.hpp"
+#include "tf/sim/forming/integrator.hpp"
+#include "tf/sim/forming/sheet_mesh.hpp"
 
 namespace tf::sim {
 namespace {

@@ -10,13 +10,13 @@
 #include <cstdio>
 
 #include "spring_terms.hpp"
-#include "tf/sim/bending_energy.hpp"
-#include "tf/sim/external_energy.hpp"
-#include "tf/sim/integrator.hpp"
-#include "tf/sim/membrane_energy.hpp"
-#include "tf/sim/plasticity.hpp"
-#include "tf/sim/sheet_mesh.hpp"
-#include "tf/sim/viscous_energy.hpp"
+#include "tf/sim/forming/bending_energy.hpp"
+#include "tf/sim/forming/external_energy.hpp"
+#include "tf/sim/forming/integrator.hpp"
+#include "tf/sim/forming/membrane_energy.hpp"
+#include "tf/sim/forming/plasticity.hpp"
+#include "tf/sim/forming/sheet_mesh.hpp"
+#include "tf/sim/forming/viscous_energy.hpp"
 
 namespace tf::sim {
 namespace {

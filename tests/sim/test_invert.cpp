@@ -13,8 +13,8 @@
 #include <random>
 
 #include "tf/sim/error.hpp"
-#include "tf/sim/invert.hpp"
-#include "tf/sim/render.hpp"
+#include "tf/sim/print/invert.hpp"
+#include "tf/sim/print/render.hpp"
 
 using namespace tf::sim;
 

@@ -10,8 +10,8 @@
 #include <unistd.h>
 
 #include "tf/sim/error.hpp"
-#include "tf/sim/image_io.hpp"
-#include "tf/sim/print_output.hpp"
+#include "tf/sim/mesh/image_io.hpp"
+#include "tf/sim/print/print_output.hpp"
 
 using namespace tf::sim;
 namespace fs = std::filesystem;

@@ -7,9 +7,9 @@
 #include <filesystem>
 
 #include "tf/sim/error.hpp"
-#include "tf/sim/example_molds.hpp"
-#include "tf/sim/mesh_io.hpp"
-#include "tf/sim/mesh_validate.hpp"
+#include "tf/sim/mold/example_molds.hpp"
+#include "tf/sim/mesh/mesh_io.hpp"
+#include "tf/sim/mesh/mesh_validate.hpp"
 
 using namespace tf::sim;
 

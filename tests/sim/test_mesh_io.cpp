@@ -6,9 +6,9 @@
 
 #include "mesh_test_files.hpp"
 #include "tf/sim/error.hpp"
-#include "tf/sim/example_molds.hpp"
-#include "tf/sim/image_io.hpp"
-#include "tf/sim/mesh_io.hpp"
+#include "tf/sim/mold/example_molds.hpp"
+#include "tf/sim/mesh/image_io.hpp"
+#include "tf/sim/mesh/mesh_io.hpp"
 
 namespace fs = std::filesystem;
 using namespace tf::sim;

@@ -5,9 +5,9 @@
 #include <algorithm>
 
 #include "mesh_test_files.hpp"
-#include "tf/sim/example_molds.hpp"
-#include "tf/sim/mesh_io.hpp"
-#include "tf/sim/mesh_validate.hpp"
+#include "tf/sim/mold/example_molds.hpp"
+#include "tf/sim/mesh/mesh_io.hpp"
+#include "tf/sim/mesh/mesh_validate.hpp"
 
 using namespace tf::sim;
 using tf::sim::testing::temp_dir;

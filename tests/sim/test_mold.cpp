@@ -1,4 +1,4 @@
-// Negative and positive molds, vents and repair (sim/include/tf/sim/mold.hpp). Every check is
+// Negative and positive molds, vents and repair (sim/include/tf/sim/mold/mold.hpp). Every check is
 // against an independent computation: a brute-force point-to-triangle distance for the cavity,
 // analytic box / plate / vent volumes, an edge-pairing watertightness count beside CGAL's.
 #include <Eigen/Geometry>
@@ -13,12 +13,12 @@
 #include <random>
 
 #include "tf/sim/error.hpp"
-#include "tf/sim/mold.hpp"
-#include "tf/sim/mold_boolean.hpp"
-#include "tf/sim/example_molds.hpp"
-#include "tf/sim/mold_shapes.hpp"
-#include "tf/sim/mesh_io.hpp"
-#include "tf/sim/placement.hpp"
+#include "tf/sim/mold/mold.hpp"
+#include "tf/sim/mold/mold_boolean.hpp"
+#include "tf/sim/mold/example_molds.hpp"
+#include "tf/sim/mold/mold_shapes.hpp"
+#include "tf/sim/mesh/mesh_io.hpp"
+#include "tf/sim/mesh/placement.hpp"
 
 using namespace tf::sim;
 

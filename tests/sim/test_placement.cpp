@@ -5,8 +5,8 @@
 #include <limits>
 
 #include "tf/sim/error.hpp"
-#include "tf/sim/example_molds.hpp"
-#include "tf/sim/placement.hpp"
+#include "tf/sim/mold/example_molds.hpp"
+#include "tf/sim/mesh/placement.hpp"
 
 using namespace tf::sim;
 

@@ -7,11 +7,11 @@
 #include <random>
 
 #include "energy_test_support.hpp"
-#include "tf/sim/bending_energy.hpp"
+#include "tf/sim/forming/bending_energy.hpp"
 #include "tf/sim/error.hpp"
-#include "tf/sim/green_strain.hpp"
-#include "tf/sim/membrane_energy.hpp"
-#include "tf/sim/plasticity.hpp"
+#include "tf/sim/forming/green_strain.hpp"
+#include "tf/sim/forming/membrane_energy.hpp"
+#include "tf/sim/forming/plasticity.hpp"
 
 using namespace tf::sim;
 using namespace tf::sim::test;

@@ -8,7 +8,7 @@
 #include <cmath>
 
 #include "tf/sim/error.hpp"
-#include "tf/sim/render.hpp"
+#include "tf/sim/print/render.hpp"
 
 using namespace tf::sim;
 

@@ -8,10 +8,10 @@
 #include <numbers>
 
 #include "tf/sim/error.hpp"
-#include "tf/sim/image_io.hpp"
-#include "tf/sim/mold.hpp"
-#include "tf/sim/example_molds.hpp"
-#include "tf/sim/mold_shapes.hpp"
+#include "tf/sim/mesh/image_io.hpp"
+#include "tf/sim/mold/mold.hpp"
+#include "tf/sim/mold/example_molds.hpp"
+#include "tf/sim/mold/mold_shapes.hpp"
 
 using namespace tf::sim;
 

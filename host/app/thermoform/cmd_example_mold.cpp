@@ -4,8 +4,8 @@
 #include <memory>
 
 #include "tf/host/command.hpp"
-#include "tf/sim/example_molds.hpp"
-#include "tf/sim/mesh_io.hpp"
+#include "tf/sim/mold/example_molds.hpp"
+#include "tf/sim/mesh/mesh_io.hpp"
 
 namespace {
 

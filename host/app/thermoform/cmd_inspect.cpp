@@ -11,10 +11,10 @@
 
 #include "tf/host/command.hpp"
 #include "tf/sim/error.hpp"
-#include "tf/sim/mesh_io.hpp"
-#include "tf/sim/mesh_validate.hpp"
+#include "tf/sim/mesh/mesh_io.hpp"
+#include "tf/sim/mesh/mesh_validate.hpp"
 #include "tf/sim/params.hpp"
-#include "tf/sim/placement.hpp"
+#include "tf/sim/mesh/placement.hpp"
 
 namespace {
 

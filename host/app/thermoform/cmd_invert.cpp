@@ -7,8 +7,8 @@
 #include "tf/host/prepare_print.hpp"
 #include "tf/host/terminal_progress.hpp"
 #include "tf/sim/error.hpp"
-#include "tf/sim/mesh_io.hpp"
-#include "tf/sim/placement.hpp"
+#include "tf/sim/mesh/mesh_io.hpp"
+#include "tf/sim/mesh/placement.hpp"
 
 namespace {
 

@@ -12,9 +12,9 @@
 #include "tf/host/command.hpp"
 #include "tf/host/terminal_progress.hpp"
 #include "tf/sim/error.hpp"
-#include "tf/sim/mesh_io.hpp"
-#include "tf/sim/mold.hpp"
-#include "tf/sim/placement.hpp"
+#include "tf/sim/mesh/mesh_io.hpp"
+#include "tf/sim/mold/mold.hpp"
+#include "tf/sim/mesh/placement.hpp"
 
 namespace {
 

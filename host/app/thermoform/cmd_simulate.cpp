@@ -8,11 +8,11 @@
 #include "tf/host/command.hpp"
 #include "tf/host/terminal_progress.hpp"
 #include "tf/sim/error.hpp"
-#include "tf/sim/forming.hpp"
-#include "tf/sim/forming_output.hpp"
-#include "tf/sim/image_io.hpp"
-#include "tf/sim/mesh_io.hpp"
-#include "tf/sim/thickness_map.hpp"
+#include "tf/sim/forming/forming.hpp"
+#include "tf/sim/forming/forming_output.hpp"
+#include "tf/sim/mesh/image_io.hpp"
+#include "tf/sim/mesh/mesh_io.hpp"
+#include "tf/sim/forming/thickness_map.hpp"
 
 namespace {
 

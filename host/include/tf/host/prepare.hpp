@@ -8,7 +8,7 @@
 #include <vector>
 
 #include "tf/host/prepare_print.hpp"
-#include "tf/sim/mold.hpp"
+#include "tf/sim/mold/mold.hpp"
 #include "tf/sim/progress.hpp"
 
 namespace tf::host {

@@ -13,8 +13,8 @@
 #include <string>
 
 #include "tf/host/prepare_print.hpp"
-#include "tf/sim/mesh.hpp"
-#include "tf/sim/placement.hpp"
+#include "tf/sim/mesh/mesh.hpp"
+#include "tf/sim/mesh/placement.hpp"
 #include "tf/sim/progress.hpp"
 
 namespace tf::host {

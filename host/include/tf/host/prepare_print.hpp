@@ -7,7 +7,7 @@
 #include <string>
 #include <vector>
 
-#include "tf/sim/invert.hpp"
+#include "tf/sim/print/invert.hpp"
 #include "tf/sim/params.hpp"
 #include "tf/vision/registration_tags.hpp"
 

@@ -12,8 +12,8 @@
 #include <string>
 #include <vector>
 
-#include "tf/sim/invert.hpp"
-#include "tf/sim/mesh.hpp"
+#include "tf/sim/print/invert.hpp"
+#include "tf/sim/mesh/mesh.hpp"
 
 namespace tf::vision {
 

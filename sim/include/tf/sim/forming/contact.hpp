@@ -1,0 +1,61 @@
+#pragma once
+// Sheet-vertex contact with the mold and the platform's base plate (paper §3.2 "Contacts").
+// Queries are in the MOLD's frame (the placed mold, base at z = 0; the base plate is the
+// plane z = 0 of that frame, a rectangle around the mold), so a step's motion of a sheet
+// vertex relative to the rising mold is one segment: it is cast as a ray, which cannot
+// tunnel through thin features. A vertex is in contact when it comes within `offset` (half
+// its interpolated thickness) of a mold or plate triangle: the offset surface. Embree 3 stays
+// inside contact.cpp.
+#include <Eigen/Core>
+#include <memory>
+
+#include "tf/sim/mesh/mesh.hpp"
+
+namespace tf::sim {
+
+struct ContactHit {
+  bool hit = false;
+  double fraction = 0;        // where along the segment a -> b the offset surface is reached, [0, 1]
+  Eigen::Vector3d point{0, 0, 0};   // the glued position: on the offset surface (or a if already within)
+  bool on_plate = false;      // the base plate rather than the mold
+};
+
+class MoldContact {
+ public:
+  // mold_V / mold_F: the placed mold (metres, any closed or open triangle mesh). The base
+  // plate: the rectangle [plate_min, plate_max] in the plane z = 0 (no plate if empty).
+  // chamber_walls: the vacuum box's four vertical walls stand on the plate's edges (the
+  // platform fills the box). They are vertical and tall, so they are the same surfaces in
+  // the rising mold's frame as in the machine's; a sheet vertex that reaches one sticks to
+  // it, and no part of the sheet can leave the box except through its open top.
+  MoldContact(const Vertices& mold_V, const Faces& mold_F, const Eigen::Vector2d& plate_min,
+              const Eigen::Vector2d& plate_max, bool chamber_walls = false);
+  ~MoldContact();
+  MoldContact(const MoldContact&) = delete;
+  MoldContact& operator=(const MoldContact&) = delete;
+
+  // First contact of a point moving from a to b (mold frame) with the offset surfaces at
+  // distance `offset` >= 0: along the segment (a ray), then, if the segment reaches none,
+  // whether b ends within `offset` of a surface (motion parallel to a surface).
+  ContactHit first_contact(const Eigen::Vector3d& a, const Eigen::Vector3d& b, double offset) const;
+
+  // Whether a ray from `origin` along `direction` (any length > 0) meets a mold or plate
+  // triangle within max_distance before any chamber wall: which side of the sheet the mold
+  // is on.
+  bool ray_hits(const Eigen::Vector3d& origin, const Eigen::Vector3d& direction, double max_distance) const;
+
+  // Distance from p to the nearest mold or plate triangle, searched within max_distance
+  // (returns +inf beyond); *closest set when found.
+  double distance(const Eigen::Vector3d& p, double max_distance, Eigen::Vector3d* closest = nullptr,
+                  bool* on_plate = nullptr) const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+// Closest point to p on triangle (a, b, c) (Ericson, Real-Time Collision Detection 5.1.5).
+Eigen::Vector3d closest_point_on_triangle(const Eigen::Vector3d& p, const Eigen::Vector3d& a,
+                                          const Eigen::Vector3d& b, const Eigen::Vector3d& c);
+
+}  // namespace tf::sim

@@ -1,0 +1,88 @@
+#pragma once
+// The forming simulation's public API (paper §3.2): a mold in, the formed sheet out, with
+// the flat-to-formed correspondence the print image needs (the sheet keeps its connectivity:
+// vertex i sits at flat_mm.row(i) on the printed sheet and at formed.row(i) after forming).
+#include <Eigen/Core>
+#include <string>
+#include <vector>
+
+#include "tf/sim/mesh/mesh.hpp"
+#include "tf/sim/params.hpp"
+#include "tf/sim/progress.hpp"
+#include "tf/sim/forming/sheet.hpp"
+
+namespace tf::sim {
+
+struct SimulationOptions {
+  int target_triangles = 10000;  // sheet resolution
+  double max_wall_time_s = 0;    // 0: no limit
+  // Solver controls (defaults are what the docs' convergence study used). Largest step per
+  // phase (s); the raise's is also limited to max_raise_step_m of mold travel per step.
+  double max_step_relaxation_s = 0.05;
+  double max_step_vacuum_s = 2e-3;
+  double max_raise_step_m = 1e-3;
+  double newton_tolerance_m = 1e-6;  // largest vertex move of a converged Newton iteration
+  // CHOLMOD supernodal LLT (with OpenBLAS: 26 s against 33 s for Eigen's SimplicialLDLT on the
+  // 10K pyramid, docs/PERFORMANCE.md) or Eigen's SimplicialLDLT.
+  bool use_cholmod = true;
+  // The vacuum phase ends early when no free vertex has glued for this many times the time
+  // the vacuum needs to pull a free sheet across the whole chamber, t = sqrt(2 d rho h0 / p)
+  // (2.2 ms for the paper's machine: 100 times is 0.22 s), while at most 1 % of the sheet's
+  // vertices are still free: what is left are wrinkles and webs held by their glued
+  // neighbours, which the rest of vacuum_max_time_s would only creep (0: off).
+  double vacuum_stall_crossings = 100;
+};
+
+struct PhaseReport {
+  std::string name;              // "relaxation", "raise", "vacuum"
+  double simulated_time_s = 0;
+  int steps = 0;
+  int newton_iterations = 0;
+  double wall_time_s = 0;
+};
+
+// Where the wall time went (seconds, whole run): solver assembly, factorisations and solves,
+// line-search evaluations, contact queries, post-step updates (plasticity, thickness).
+struct FormingTimings {
+  double assembly_s = 0;
+  double factorization_s = 0;
+  double line_search_s = 0;
+  double contact_s = 0;
+  double update_s = 0;
+  int factorizations = 0;
+  int symbolic_analyses = 0;
+  int rejected_steps = 0;
+};
+
+struct FormingResult {
+  Faces F;                        // the sheet's triangles
+  Eigen::Matrix<double, Eigen::Dynamic, 2> flat_mm;  // flat sheet, mm, origin at the sheet centre,
+                                                     // x right, y away from the operator
+  Vertices formed;                // formed sheet, metres, in the MOLD file's own coordinates
+  Eigen::VectorXd thickness_m;    // per face, after forming
+  std::vector<VertexState> state; // per vertex at the end (free, clamped, glued)
+  std::vector<PhaseReport> phases;
+  std::string termination;        // why the simulation stopped ("all free vertices glued", ...)
+  bool completed = false;         // false: stopped early (see termination), result is partial
+  std::vector<std::string> warnings;
+  FormingTimings timings;
+  // The placement: MOLD file coordinates = simulation frame - mold_to_sim (metres); the
+  // simulation frame has the lowered platform top at z = 0 and the clamp plane at
+  // z = chamber_depth. At the end the mold sits raised by final_mold_lift_m.
+  Eigen::Vector3d mold_to_sim{0, 0, 0};
+  double final_mold_lift_m = 0;
+};
+
+// The stall time above for these parameters (s; 0 when vacuum_stall_crossings is 0).
+double vacuum_stall_time_s(const Params& params, const SimulationOptions& options);
+
+}  // namespace tf::sim
+
+namespace tf::sim {
+// Runs relaxation, raise and vacuum for `mold` (metres, in its file's coordinates; placed on
+// the platform internally). Throws tf::sim::Error for input it cannot simulate (a mold larger
+// than the sheet's forming area or taller than the chamber, bad parameters); a run that cannot
+// continue returns what it has with completed = false and the reason in termination.
+FormingResult simulate_forming(const Mesh& mold, const Params& params, const SimulationOptions& options,
+                               const ProgressFn& progress = {});
+}  // namespace tf::sim

@@ -1,0 +1,103 @@
+#pragma once
+// Backward Euler as the minimisation of the incremental potential
+//   P(x) = 1/2 (x - x^)^T M (x - x^) / dt^2 + sum_terms E(x),   x^ = x_k + dt v_k,
+// by Newton's method with a backtracking (Armijo) line search on P itself. The Hessian is
+// made positive semi-definite per element by the terms (project_psd), a diagonal shift is the
+// fallback when the factorisation still fails; vertices with prescribed end-of-step positions
+// (clamped, glued) are eliminated from the linear system; the symbolic analysis is reused
+// while the sparsity pattern of the reduced system stays the same.
+#include <Eigen/SparseCore>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "tf/sim/forming/energy.hpp"
+
+namespace tf::sim {
+
+enum class LinearSolverKind { kEigenLDLT, kCholmod };
+
+struct NewtonSettings {
+  int max_iterations = 30;          // more than this is a failed step (the step is halved)
+  double tolerance_m = 1e-7;        // converged when no vertex moves more than this in one iteration
+  int max_line_search_halvings = 40;
+  LinearSolverKind solver = LinearSolverKind::kEigenLDLT;
+  // Evaluate each elastic term and its viscous counterpart over the same elements as one term
+  // (combined_energy.hpp): one pass, one PSD projection and one triplet block per element.
+  bool combine_elastic_and_viscous = true;
+  // Reuse the last factorisation (same dt, same free set) while it descends fast; see step().
+  bool reuse_factorization = true;
+};
+
+// Where the wall time of the solver went (seconds, accumulated over all steps).
+struct SolverTimings {
+  double assembly_s = 0;       // energy gradients + Hessian triplets + sparse matrix build
+  double factorization_s = 0;  // symbolic + numeric factorisation and solves
+  double line_search_s = 0;    // potential evaluations in the line search
+  int factorizations = 0;
+  int symbolic_analyses = 0;
+};
+
+struct StepResult {
+  bool converged = false;
+  int newton_iterations = 0;
+  int hessian_evaluations = 0;  // iterations that assembled and factorised a fresh Hessian
+  std::string failure;          // why it did not converge ("" on success)
+  double potential_start = 0;   // P at the initial guess (J)
+  double potential_end = 0;     // P at the accepted end-of-step positions (J)
+};
+
+class BackwardEulerSolver {
+ public:
+  // mass_per_dof: lumped mass (kg) of every coordinate (size 3n, each vertex's mass repeated).
+  BackwardEulerSolver(Eigen::VectorXd mass_per_dof, NewtonSettings settings = {});
+  ~BackwardEulerSolver();
+  BackwardEulerSolver(const BackwardEulerSolver&) = delete;
+  BackwardEulerSolver& operator=(const BackwardEulerSolver&) = delete;
+
+  // One step of length dt from positions x_k with velocities v_k. fixed[i] marks vertex i
+  // as prescribed: its end-of-step position is taken from x_prescribed. The initial guess is
+  // x_k + dt v_k for free vertices. On convergence *x_end holds the end-of-step positions;
+  // otherwise *x_end is unchanged. The terms see full 3n position vectors.
+  StepResult step(const Eigen::VectorXd& x_k, const Eigen::VectorXd& v_k,
+                  const Eigen::VectorXd& x_prescribed, const std::vector<bool>& fixed, double dt,
+                  const std::vector<const EnergyTerm*>& terms, Eigen::VectorXd* x_end);
+
+  // P(x) for the given step (exposed for tests: it must decrease at every iteration).
+  double incremental_potential(const Eigen::VectorXd& x, const Eigen::VectorXd& x_hat, double dt,
+                               const std::vector<const EnergyTerm*>& terms,
+                               const std::vector<bool>& fixed) const;
+
+  const SolverTimings& timings() const { return timings_; }
+  const NewtonSettings& settings() const { return settings_; }
+
+ private:
+  struct Factorizer;
+  struct Assembly;
+  void assemble_reduced(const Triplets& trip, const std::vector<int>& red, int m, double inv_dt2,
+                        Eigen::SparseMatrix<double>& H);
+  Eigen::VectorXd mass_;
+  Eigen::VectorXd reduced_mass_;
+  NewtonSettings settings_;
+  SolverTimings timings_;
+  std::unique_ptr<Factorizer> factorizer_;
+  std::unique_ptr<Assembly> assembly_;
+  bool factor_valid_ = false;  // factorizer_ holds a usable factorisation for factor_dt_, factor_red_
+  double factor_dt_ = 0;
+  std::vector<int> factor_red_;
+};
+
+// Adaptive step size: halved on a failed step, grown after easy ones, within [min, max].
+struct StepSizeController {
+  double dt;
+  double dt_min;
+  double dt_max;
+  int easy_iterations = 4;  // a step converging in at most this many iterations is easy
+  double growth = 1.5;
+  // After a converged step.
+  void accepted(int newton_iterations);
+  // After a failed step; false when the step cannot be halved any more.
+  bool rejected();
+};
+
+}  // namespace tf::sim

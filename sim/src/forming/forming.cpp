@@ -1,0 +1,345 @@
+// simulate_forming: relaxation, raise and vacuum (paper §3.2 "Simulation stages") on the
+// backward-Euler solver, with sticky contact against the rising mold and its base plate.
+#include <Eigen/Geometry>
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <limits>
+#include <memory>
+#include <string>
+
+#include "tf/sim/forming/admissible_step.hpp"
+#include "tf/sim/forming/bending_energy.hpp"
+#include "tf/sim/forming/contact.hpp"
+#include "tf/sim/error.hpp"
+#include "tf/sim/forming/external_energy.hpp"
+#include "tf/sim/forming/forming.hpp"
+#include "tf/sim/forming/forming_placement.hpp"
+#include "tf/sim/forming/integrator.hpp"
+#include "tf/sim/forming/membrane_energy.hpp"
+#include "tf/sim/forming/plasticity.hpp"
+#include "tf/sim/forming/sheet_mesh.hpp"
+#include "tf/sim/forming/viscous_energy.hpp"
+
+namespace tf::sim {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+double since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
+
+std::string fmt_time(double t) {
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "%.4g s", t);
+  return buf;
+}
+
+// Per-vertex thickness: the mean of the incident faces' thicknesses.
+Eigen::VectorXd vertex_thickness(const Sheet& s) {
+  Eigen::VectorXd h = Eigen::VectorXd::Zero(s.num_vertices());
+  Eigen::VectorXd n = Eigen::VectorXd::Zero(s.num_vertices());
+  for (int f = 0; f < s.num_faces(); ++f)
+    for (int k = 0; k < 3; ++k) {
+      h[s.F(f, k)] += s.thickness[f];
+      n[s.F(f, k)] += 1;
+    }
+  return h.cwiseQuotient(n.cwiseMax(1));
+}
+
+struct Phase {
+  const char* name;
+  double duration_s;
+  bool vacuum;
+  bool stop_when_all_glued;
+  double dt_max;
+};
+
+// The vacuum pulls a free vertex only when the mold or the base plate lies on its vacuum
+// side, no farther than the chamber is deep (a ray from the vertex along -normal, the
+// direction the pressure pulls, meets them before a wall): the evacuated air is between the
+// sheet and the mold, and no gap between them is deeper than the chamber. A patch the
+// pressure would drive anywhere else is one that has turned over (passed through the sheet
+// or the mold between two glued rings, a web at an undercut): on the real machine the air
+// there is on the atmosphere side, and the constant pull on it, against a membrane that
+// creeps without limit, would blow it out of the machine. Clamped and glued vertices stay active (they are
+// prescribed; keeping them leaves every free vertex's ring closed).
+std::vector<char> vacuum_activity(const Sheet& sheet, const Eigen::VectorXd& x, const MoldContact& contact,
+                                  double lift, double reach, int* inactive_free) {
+  const int nv = sheet.num_vertices();
+  const Vertices normal = vertex_normals(unflatten(x), sheet.F);
+  std::vector<char> active(nv, 1);
+  *inactive_free = 0;
+  for (int v = 0; v < nv; ++v) {
+    if (sheet.state[v] != VertexState::kFree) continue;
+    const Eigen::Vector3d origin = x.segment<3>(3 * v) - Eigen::Vector3d(0, 0, lift);
+    if (!contact.ray_hits(origin, -normal.row(v).transpose(), reach)) {
+      active[v] = 0;
+      ++*inactive_free;
+    }
+  }
+  return active;
+}
+
+}  // namespace
+
+double vacuum_stall_time_s(const Params& params, const SimulationOptions& options) {
+  const double p = params.vacuum_pressure_kpa * 1e3;
+  if (!(options.vacuum_stall_crossings > 0) || !(p > 0)) return 0;
+  const double crossing = std::sqrt(2 * params.chamber_depth_mm * 1e-3 * params.density_kg_per_m3 *
+                                    params.sheet_thickness_mm * 1e-3 / p);
+  return options.vacuum_stall_crossings * crossing;
+}
+
+FormingResult simulate_forming(const Mesh& mold, const Params& params, const SimulationOptions& options,
+                               const ProgressFn& progress) {
+  const auto wall0 = Clock::now();
+  const MoldPlacement placed = place_mold_for_forming(mold, params);
+  Sheet sheet = make_sheet(params, options.target_triangles);
+  const double z_clamp = params.chamber_depth_mm * 1e-3;
+  const int nv = sheet.num_vertices();
+
+  FormingResult res;
+  res.F = sheet.F;
+  res.flat_mm = sheet.X_flat.leftCols<2>() * 1e3;
+  res.mold_to_sim = placed.translation;
+
+  // Base plate: the platform top around the mold, filling the vacuum box, whose walls stand
+  // under the clamp frame's inner edge (the free sheet's border).
+  const Eigen::Vector2d box_half((params.sheet_width_mm - 2 * params.clamp_overlap_mm) * 0.5e-3,
+                                 (params.sheet_length_mm - 2 * params.clamp_overlap_mm) * 0.5e-3);
+  const MoldContact contact(placed.V, mold.F, -box_half, box_half, true);
+
+  Eigen::VectorXd x = flatten(sheet.X_flat);
+  for (int v = 0; v < nv; ++v) x[3 * v + 2] = z_clamp;
+  Eigen::VectorXd vel = Eigen::VectorXd::Zero(x.size());
+  std::vector<Eigen::Vector3d> glued_at(nv, Eigen::Vector3d::Zero());  // mold-frame positions
+
+  const Eigen::VectorXd m = lumped_masses(sheet, params);
+  Eigen::VectorXd m_dof(3 * nv);
+  for (int v = 0; v < nv; ++v) m_dof.segment<3>(3 * v).setConstant(m[v]);
+  NewtonSettings ns;
+  ns.tolerance_m = options.newton_tolerance_m;
+  ns.solver = options.use_cholmod ? LinearSolverKind::kCholmod : LinearSolverKind::kEigenLDLT;
+  BackwardEulerSolver solver(m_dof, ns);
+
+  const MembraneEnergy membrane(sheet, params);
+  const BendingEnergy bending(sheet, params);
+  const GravityEnergy gravity(sheet, params);
+  VacuumEnergy vacuum(sheet, params.vacuum_pressure_kpa * 1e3, Eigen::Vector3d::Zero());
+  AdmissibleStep admissible(sheet);
+  std::unique_ptr<ViscousMembraneEnergy> visc_membrane;
+  std::unique_ptr<ViscousBendingEnergy> visc_bending;
+  const bool viscous = params.viscosity_s > 0;
+
+  const double mold_top = placed.V.col(2).maxCoeff();
+  const double lift = platform_lift_m(params);
+  const double raise_time = lift / params.raise_speed_m_per_s;
+  res.final_mold_lift_m = lift;
+  const Phase phases[] = {
+      {"relaxation", params.relaxation_time_s, false, false, options.max_step_relaxation_s},
+      {"raise", raise_time, false, false, options.max_raise_step_m / params.raise_speed_m_per_s},
+      {"vacuum", params.vacuum_max_time_s, true, true, options.max_step_vacuum_s},
+  };
+  // Mold lift (m) at time t since the start of the raise phase.
+  double raise_t0 = -1;
+  auto mold_lift = [&](double t) {
+    if (raise_t0 < 0) return 0.0;
+    return std::min(lift, std::max(0.0, (t - raise_t0) * params.raise_speed_m_per_s));
+  };
+
+  // How far a sheet vertex may look for the mold on its vacuum side (see vacuum_activity).
+  const double reach = z_clamp;
+  int inactive_free = 0;  // free vertices the vacuum does not pull in the current step
+  int held_free = 0;      // free vertices left when the vacuum had nothing more to pull
+  int stalled_free = 0;   // free vertices left when gluing stopped (vacuum_stall_time_s)
+  int last_free = nv + 1;
+  const double stall_time_s = vacuum_stall_time_s(params, options);
+  double last_gluing_t = 0;
+  auto count_free = [&] {
+    int n = 0;
+    for (auto s : sheet.state) n += s == VertexState::kFree;
+    return n;
+  };
+
+  double t = 0;
+  bool stopped = false;
+  double dt_carry = 1e-3;
+  for (const Phase& ph : phases) {
+    if (stopped) break;
+    PhaseReport rep;
+    rep.name = ph.name;
+    const auto pw0 = Clock::now();
+    const double t_start = t, t_end = t + ph.duration_s;
+    if (std::string(ph.name) == "raise") raise_t0 = t;
+    StepSizeController ctl{std::min(dt_carry, ph.dt_max), 1e-8, ph.dt_max};
+    if (ph.stop_when_all_glued && count_free() == 0) {
+      res.termination = "all free vertices glued";
+    }
+    while (t < t_end - 1e-12 && !stopped) {
+      if (ph.stop_when_all_glued && count_free() == 0) break;
+      std::vector<char> vacuum_active;
+      if (ph.vacuum && stall_time_s > 0) {
+        const int nfree = count_free();
+        if (nfree < last_free) {
+          last_free = nfree;
+          last_gluing_t = t;
+        }
+        if (t - last_gluing_t >= stall_time_s && 100 * nfree <= nv) {
+          stalled_free = nfree;
+          break;
+        }
+      }
+      if (ph.vacuum) {
+        vacuum_active = vacuum_activity(sheet, x, contact, mold_lift(t), reach, &inactive_free);
+        // Nothing left for the vacuum to pull: every free vertex is on a turned-over patch.
+        if (ph.stop_when_all_glued && inactive_free == count_free()) {
+          held_free = inactive_free;
+          break;
+        }
+      }
+      if (options.max_wall_time_s > 0 && since(wall0) > options.max_wall_time_s) {
+        res.termination = "stopped by the wall-time limit (" + fmt_time(options.max_wall_time_s) +
+                          ") at t = " + fmt_time(t) + " in the " + ph.name + " phase";
+        stopped = true;
+        break;
+      }
+      if (raise_t0 >= 0 && !ph.vacuum) {
+        // While the mold is still far below the sheet, steps may cover half the gap; near it,
+        // at most max_raise_step_m of travel, so contact spreads at the mesh's resolution.
+        double lowest = std::numeric_limits<double>::infinity();
+        for (int v = 0; v < nv; ++v)
+          if (sheet.state[v] == VertexState::kFree) lowest = std::min(lowest, x[3 * v + 2]);
+        const double gap = lowest - mold_lift(t) - mold_top;
+        ctl.dt_max = std::max(options.max_raise_step_m, 0.5 * gap) / params.raise_speed_m_per_s;
+        ctl.dt = std::min(std::max(ctl.dt, 0.5 * ctl.dt_max), ctl.dt_max);
+      }
+      const double dt = std::min(ctl.dt, t_end - t);
+      const double lift0 = mold_lift(t), lift1 = mold_lift(t + dt);
+      std::vector<bool> fixed(nv);
+      Eigen::VectorXd x_presc = x;
+      for (int v = 0; v < nv; ++v) {
+        fixed[v] = sheet.state[v] != VertexState::kFree;
+        if (sheet.state[v] == VertexState::kGlued)
+          x_presc.segment<3>(3 * v) = glued_at[v] + Eigen::Vector3d(0, 0, lift1);
+      }
+      admissible.reset(x);
+      std::vector<const EnergyTerm*> terms{&membrane, &bending, &gravity, &admissible};
+      StepResult r;
+      Eigen::VectorXd x1;
+      try {
+        if (viscous) {
+          if (!visc_membrane) {
+            visc_membrane = std::make_unique<ViscousMembraneEnergy>(sheet, params, dt, x);
+            visc_bending = std::make_unique<ViscousBendingEnergy>(sheet, params, dt, x);
+          } else {
+            visc_membrane->reset(dt, x);
+            visc_bending->reset(dt, x);
+          }
+          terms.push_back(visc_membrane.get());
+          terms.push_back(visc_bending.get());
+        }
+        if (ph.vacuum) {
+          vacuum.set_active(std::move(vacuum_active), x);
+          terms.push_back(&vacuum);
+        }
+        r = solver.step(x, vel, x_presc, fixed, dt, terms, &x1);
+      } catch (const Error& e) {
+        r.converged = false;
+        r.failure = e.what();
+      }
+      rep.newton_iterations += r.newton_iterations;
+      if (!r.converged) {
+        ++res.timings.rejected_steps;
+        if (!ctl.rejected()) {
+          res.termination = "cannot continue at t = " + fmt_time(t) + " in the " + ph.name +
+                            " phase: " + r.failure + " even at a step of " + fmt_time(ctl.dt);
+          stopped = true;
+        }
+        continue;
+      }
+      // Contact: each free vertex's motion in the mold's frame, against the offset surfaces.
+      const auto tc = Clock::now();
+      const Eigen::VectorXd hv = vertex_thickness(sheet);
+      for (int v = 0; v < nv; ++v) {
+        if (sheet.state[v] != VertexState::kFree) continue;
+        const Eigen::Vector3d a = x.segment<3>(3 * v) - Eigen::Vector3d(0, 0, lift0);
+        const Eigen::Vector3d b = x1.segment<3>(3 * v) - Eigen::Vector3d(0, 0, lift1);
+        const ContactHit hit = contact.first_contact(a, b, 0.5 * hv[v]);
+        if (!hit.hit) continue;
+        sheet.state[v] = VertexState::kGlued;
+        glued_at[v] = hit.point;
+        x1.segment<3>(3 * v) = hit.point + Eigen::Vector3d(0, 0, lift1);
+      }
+      res.timings.contact_s += since(tc);
+      const auto tu = Clock::now();
+      try {
+        update_after_step(sheet, x1, params, dt);
+      } catch (const Error& e) {
+        res.termination = "cannot continue at t = " + fmt_time(t + dt) + " in the " + ph.name +
+                          " phase: " + e.what();
+        stopped = true;
+      }
+      res.timings.update_s += since(tu);
+      vel = (x1 - x) / dt;
+      x = x1;
+      t += dt;
+      ++rep.steps;
+      ctl.accepted(r.hessian_evaluations);
+      dt_carry = ctl.dt;
+      const int nfree = count_free();
+      report(progress, ph.name, ph.duration_s > 0 ? (t - t_start) / ph.duration_s : 1.0,
+             "t = " + fmt_time(t) + ", dt = " + fmt_time(dt) + ", free vertices " + std::to_string(nfree));
+    }
+    rep.simulated_time_s = t - t_start;
+    rep.wall_time_s = since(pw0);
+    res.phases.push_back(rep);
+  }
+
+  if (!stopped) {
+    const int nfree = count_free();
+    res.completed = true;
+    if (nfree == 0) {
+      res.termination = "all free vertices glued";
+    } else if (held_free > 0 || stalled_free > 0) {
+      res.termination =
+          held_free > 0
+              ? "all free vertices glued but " + std::to_string(held_free) +
+                    " on turned-over patches that the vacuum cannot pull onto the mold"
+              : std::to_string(stalled_free) + " of " + std::to_string(nv) + " vertices still free, none glued for " +
+                    fmt_time(stall_time_s) + " (wrinkles or webs held by their glued neighbours)";
+      Eigen::Vector3d at = Eigen::Vector3d::Zero();
+      for (int v = 0; v < nv; ++v)
+        if (sheet.state[v] == VertexState::kFree) {
+          at = (x.segment<3>(3 * v) - Eigen::Vector3d(0, 0, mold_lift(t)) - placed.translation) * 1e3;
+          break;
+        }
+      char buf[256];
+      std::snprintf(buf, sizeof buf,
+                    "%d sheet vertices stayed free where the sheet folded over itself (a web at an undercut "
+                    "or a deep narrow gap), for example at (%.1f, %.1f, %.1f) mm in the mold's coordinates; "
+                    "the sheet there does not follow the mold",
+                    held_free + stalled_free, at.x(), at.y(), at.z());
+      res.warnings.push_back(buf);
+    } else {
+      res.termination = "vacuum_max_time_s reached with " + std::to_string(nfree) + " of " + std::to_string(nv) +
+                        " vertices still free";
+    }
+  }
+  // Back into the MOLD file's coordinates: undo the lift and the placement.
+  const double lift_end = mold_lift(t);
+  res.final_mold_lift_m = lift_end;
+  Vertices X = unflatten(x);
+  X.col(2).array() -= lift_end;
+  res.formed = X.rowwise() - placed.translation.transpose();
+  res.thickness_m = sheet.thickness;
+  res.state = sheet.state;
+  const SolverTimings& st = solver.timings();
+  res.timings.assembly_s = st.assembly_s;
+  res.timings.factorization_s = st.factorization_s;
+  res.timings.line_search_s = st.line_search_s;
+  res.timings.factorizations = st.factorizations;
+  res.timings.symbolic_analyses = st.symbolic_analyses;
+  return res;
+}
+
+}  // namespace tf::sim

@@ -1,0 +1,357 @@
+#include "tf/sim/forming/integrator.hpp"
+
+#include "tf/sim/forming/combined_energy.hpp"
+
+#include <Eigen/CholmodSupport>
+#include <Eigen/SparseCholesky>
+#include <algorithm>
+#include <chrono>
+#include <cstdint>
+#include <cmath>
+#include <limits>
+
+namespace tf::sim {
+namespace {
+
+using SpMat = Eigen::SparseMatrix<double>;
+using Clock = std::chrono::steady_clock;
+
+double seconds_since(Clock::time_point t0) {
+  return std::chrono::duration<double>(Clock::now() - t0).count();
+}
+
+// Fill-reducing ordering for Eigen's SimplicialLDLT, computed by CHOLMOD with METIS (nested
+// dissection). On the sheet's 2D mesh it leaves fewer nonzeros in L than Eigen's built-in AMD
+// (10K triangles: 2.5 M against 2.9 M) and the numeric factorisation, repeated for every fresh
+// Hessian, runs about 1.5x faster (docs/PERFORMANCE.md). Falls back to AMD when CHOLMOD cannot
+// order (e.g. built without METIS). Like Eigen's orderings it receives the full symmetric
+// pattern and returns the inverse permutation (CHOLMOD's Perm).
+struct CholmodMetisOrdering {
+  using PermutationType = Eigen::PermutationMatrix<Eigen::Dynamic, Eigen::Dynamic, int>;
+  template <class MatrixType>
+  void operator()(const MatrixType& A, PermutationType& perm) {
+    SpMat lower = A.template triangularView<Eigen::Lower>();
+    cholmod_common c;
+    cholmod_start(&c);
+    c.print = 0;
+    c.nmethods = 1;
+    c.method[0].ordering = CHOLMOD_METIS;
+    c.postorder = 1;
+    c.supernodal = CHOLMOD_SIMPLICIAL;
+    cholmod_sparse view = Eigen::viewAsCholmod(lower);
+    view.stype = -1;  // lower triangle of a symmetric matrix
+    cholmod_factor* F = cholmod_analyze(&view, &c);
+    if (F && c.status == CHOLMOD_OK) {
+      perm.resize(static_cast<Eigen::Index>(A.rows()));
+      const int* p = static_cast<const int*>(F->Perm);
+      for (Eigen::Index i = 0; i < A.rows(); ++i) perm.indices()[i] = p[i];
+    } else {
+      Eigen::AMDOrdering<int>()(A, perm);
+    }
+    if (F) cholmod_free_factor(&F, &c);
+    cholmod_finish(&c);
+  }
+};
+
+}  // namespace
+
+// Sparse Cholesky of the reduced Hessian (lower triangle), symbolic analysis kept while the
+// pattern is unchanged.
+struct BackwardEulerSolver::Factorizer {
+  LinearSolverKind kind;
+  Eigen::SimplicialLDLT<SpMat, Eigen::Lower, CholmodMetisOrdering> ldlt;
+  Eigen::CholmodSupernodalLLT<SpMat, Eigen::Lower> cholmod;
+  std::vector<int> outer, inner;  // pattern of the last analysed matrix
+  bool analysed = false;
+
+  bool same_pattern(const SpMat& A) const {
+    if (!analysed || static_cast<size_t>(A.outerSize() + 1) != outer.size() ||
+        static_cast<size_t>(A.nonZeros()) != inner.size())
+      return false;
+    return std::equal(outer.begin(), outer.end(), A.outerIndexPtr()) &&
+           std::equal(inner.begin(), inner.end(), A.innerIndexPtr());
+  }
+  // Returns false when the matrix is not positive definite (numerically).
+  bool factorize(const SpMat& A, SolverTimings& t) {
+    if (!same_pattern(A)) {
+      if (kind == LinearSolverKind::kEigenLDLT) ldlt.analyzePattern(A);
+      else {
+        // A not-positive-definite matrix is expected (the diagonal-shift fallback handles it)
+        // and CHOLMOD reports it as an error on stderr at any print level above 0; every
+        // failure still reaches the solver through info() and is handled or reported there.
+        cholmod.cholmod().print = 0;
+        cholmod.analyzePattern(A);
+      }
+      outer.assign(A.outerIndexPtr(), A.outerIndexPtr() + A.outerSize() + 1);
+      inner.assign(A.innerIndexPtr(), A.innerIndexPtr() + A.nonZeros());
+      analysed = true;
+      ++t.symbolic_analyses;
+    }
+    ++t.factorizations;
+    if (kind == LinearSolverKind::kEigenLDLT) {
+      ldlt.factorize(A);
+      if (ldlt.info() != Eigen::Success) return false;
+      // LDL^T succeeds on indefinite matrices too: require a positive diagonal.
+      return (ldlt.vectorD().array() > 0).all();
+    }
+    cholmod.factorize(A);
+    return cholmod.info() == Eigen::Success;
+  }
+  Eigen::VectorXd solve(const Eigen::VectorXd& b) {
+    return kind == LinearSolverKind::kEigenLDLT ? Eigen::VectorXd(ldlt.solve(b))
+                                                : Eigen::VectorXd(cholmod.solve(b));
+  }
+};
+
+// The reduced Hessian's lower triangle. The terms append their triplets in a fixed order, so
+// while the triplet sequence (checked by its count and a hash of its indices) and the free set
+// are unchanged, each triplet's slot in the compressed matrix is known and assembly is one
+// scatter pass instead of a sort (setFromTriplets) per Newton iteration.
+struct BackwardEulerSolver::Assembly {
+  SpMat H;
+  std::vector<int> red;        // free numbering the slots were made for
+  size_t count = 0;
+  std::uint64_t hash = 0;
+  std::vector<int> slot;       // per triplet: index into H's values, -1 when dropped
+  std::vector<int> diag_slot;  // per reduced coordinate
+  Triplets scratch;
+};
+
+namespace {
+std::uint64_t index_hash(const Triplets& trip) {
+  std::uint64_t h = 1469598103934665603ull;
+  for (const auto& t : trip) {
+    h ^= static_cast<std::uint64_t>(static_cast<std::uint32_t>(t.row())) << 32 | static_cast<std::uint32_t>(t.col());
+    h *= 1099511628211ull;
+  }
+  return h;
+}
+int find_slot(const SpMat& H, int row, int col) {
+  const int* begin = H.innerIndexPtr() + H.outerIndexPtr()[col];
+  const int* end = H.innerIndexPtr() + H.outerIndexPtr()[col + 1];
+  const int* it = std::lower_bound(begin, end, row);
+  return (it != end && *it == row) ? static_cast<int>(it - H.innerIndexPtr()) : -1;
+}
+}  // namespace
+
+void BackwardEulerSolver::assemble_reduced(const Triplets& trip, const std::vector<int>& red, int m,
+                                           double inv_dt2, Eigen::SparseMatrix<double>& H) {
+  Assembly& A = *assembly_;
+  const std::uint64_t h = index_hash(trip);
+  if (!(A.count == trip.size() && A.hash == h && A.red == red && H.rows() == m)) {
+    Triplets& rt = A.scratch;
+    rt.clear();
+    rt.reserve(trip.size() / 2 + m);
+    for (int i = 0; i < m; ++i) rt.emplace_back(i, i, 0.0);
+    for (const auto& t : trip) {
+      const int a = red[t.row()], b = red[t.col()];
+      if (a >= 0 && b >= 0 && a >= b) rt.emplace_back(a, b, 0.0);
+    }
+    H.resize(m, m);
+    H.setFromTriplets(rt.begin(), rt.end());
+    H.makeCompressed();
+    Triplets().swap(rt);
+    A.slot.resize(trip.size());
+    for (size_t k = 0; k < trip.size(); ++k) {
+      const int a = red[trip[k].row()], b = red[trip[k].col()];
+      A.slot[k] = (a >= 0 && b >= 0 && a >= b) ? find_slot(H, a, b) : -1;
+    }
+    A.diag_slot.resize(m);
+    for (int i = 0; i < m; ++i) A.diag_slot[i] = find_slot(H, i, i);
+    A.red = red;
+    A.count = trip.size();
+    A.hash = h;
+  }
+  double* val = H.valuePtr();
+  std::fill(val, val + H.nonZeros(), 0.0);
+  for (size_t k = 0; k < trip.size(); ++k)
+    if (A.slot[k] >= 0) val[A.slot[k]] += trip[k].value();
+  for (int i = 0; i < m; ++i) {
+    // the diagonal mass term of the coordinate i (reduced): find its full index once
+    val[A.diag_slot[i]] += reduced_mass_[i] * inv_dt2;
+  }
+}
+
+BackwardEulerSolver::BackwardEulerSolver(Eigen::VectorXd mass_per_dof, NewtonSettings settings)
+    : mass_(std::move(mass_per_dof)),
+      settings_(settings),
+      factorizer_(std::make_unique<Factorizer>()),
+      assembly_(std::make_unique<Assembly>()) {
+  factorizer_->kind = settings_.solver;
+}
+BackwardEulerSolver::~BackwardEulerSolver() = default;
+
+double BackwardEulerSolver::incremental_potential(const Eigen::VectorXd& x, const Eigen::VectorXd& x_hat,
+                                                  double dt, const std::vector<const EnergyTerm*>& terms,
+                                                  const std::vector<bool>& fixed) const {
+  double kinetic = 0;
+  for (Eigen::Index i = 0; i < x.size(); ++i)
+    if (!fixed[i / 3]) kinetic += mass_[i] * (x[i] - x_hat[i]) * (x[i] - x_hat[i]);
+  double p = 0.5 * kinetic / (dt * dt);
+  for (const EnergyTerm* t : terms) p += t->evaluate(x, nullptr, nullptr, false);
+  return p;
+}
+
+StepResult BackwardEulerSolver::step(const Eigen::VectorXd& x_k, const Eigen::VectorXd& v_k,
+                                     const Eigen::VectorXd& x_prescribed, const std::vector<bool>& fixed,
+                                     double dt, const std::vector<const EnergyTerm*>& given_terms,
+                                     Eigen::VectorXd* x_end) {
+  StepResult r;
+  std::vector<std::unique_ptr<EnergyTerm>> combined;
+  const std::vector<const EnergyTerm*> terms = settings_.combine_elastic_and_viscous
+                                                   ? combine_elastic_and_viscous_terms(given_terms, &combined)
+                                                   : given_terms;
+  const Eigen::Index n = x_k.size();
+  // Reduced numbering of the free coordinates.
+  std::vector<int> red(n, -1);
+  int m = 0;
+  for (Eigen::Index i = 0; i < n; ++i)
+    if (!fixed[i / 3]) red[i] = m++;
+  reduced_mass_.resize(m);
+  for (Eigen::Index i = 0; i < n; ++i)
+    if (red[i] >= 0) reduced_mass_[red[i]] = mass_[i];
+  const Eigen::VectorXd x_hat = x_k + dt * v_k;
+  Eigen::VectorXd x(n);
+  for (Eigen::Index i = 0; i < n; ++i) x[i] = fixed[i / 3] ? x_prescribed[i] : x_hat[i];
+
+  r.potential_start = incremental_potential(x, x_hat, dt, terms, fixed);
+  double P = r.potential_start;
+  if (!std::isfinite(P)) {
+    r.failure = "the incremental potential is not finite at the initial guess";
+    return r;
+  }
+  if (m == 0) {  // nothing free: the prescribed positions are the step
+    r.converged = true;
+    r.potential_end = P;
+    *x_end = x;
+    return r;
+  }
+  const double inv_dt2 = 1.0 / (dt * dt);
+  Eigen::VectorXd g(n);
+  Triplets trip;
+  SpMat& H = assembly_->H;
+  bool force_fresh = false;
+  double last_stale_move = std::numeric_limits<double>::infinity();
+  for (int it = 0; it < settings_.max_iterations; ++it) {
+    r.newton_iterations = it + 1;
+    // A factorisation of an earlier iteration (or step, same dt and free set) is reused while
+    // it keeps descending fast: such an iteration needs only the gradient, no Hessian and no
+    // factorisation. It falls back to a fresh Hessian when the stale direction does not
+    // descend, needs a line search, or contracts by less than half.
+    bool stale = settings_.reuse_factorization && !force_fresh && factor_valid_ && factor_dt_ == dt &&
+                 factor_red_ == red;
+    force_fresh = false;
+    auto t0 = Clock::now();
+    Eigen::VectorXd gr(m);
+    Eigen::VectorXd d;
+    if (stale) {
+      g.setZero();
+      for (const EnergyTerm* t : terms) t->evaluate(x, &g, nullptr, false);
+      for (Eigen::Index i = 0; i < n; ++i)
+        if (red[i] >= 0) gr[red[i]] = g[i] + mass_[i] * (x[i] - x_hat[i]) * inv_dt2;
+      timings_.assembly_s += seconds_since(t0);
+      t0 = Clock::now();
+      d = factorizer_->solve(-gr);
+      timings_.factorization_s += seconds_since(t0);
+      if (!(d.allFinite() && gr.dot(d) < 0)) stale = false;
+      t0 = Clock::now();
+    }
+    if (!stale) {
+    ++r.hessian_evaluations;
+    g.setZero();
+    trip.clear();
+    for (const EnergyTerm* t : terms) t->evaluate(x, &g, &trip, true);
+    for (Eigen::Index i = 0; i < n; ++i)
+      if (red[i] >= 0) gr[red[i]] = g[i] + mass_[i] * (x[i] - x_hat[i]) * inv_dt2;
+    assemble_reduced(trip, red, m, inv_dt2, H);
+    timings_.assembly_s += seconds_since(t0);
+
+    // Newton direction; shift the diagonal when the factorisation fails or the direction
+    // does not descend (the element projection should make this rare).
+    t0 = Clock::now();
+    double shift = 0;
+    const double diag_scale = H.diagonal().cwiseAbs().maxCoeff();
+    bool ok = false;
+    factor_valid_ = false;
+    for (int attempt = 0; attempt < 12; ++attempt) {
+      SpMat shifted;
+      if (shift > 0) {
+        shifted = H;
+        for (int i = 0; i < m; ++i) shifted.coeffRef(i, i) += shift;
+      }
+      if (factorizer_->factorize(shift > 0 ? shifted : H, timings_)) {
+        d = factorizer_->solve(-gr);
+        if (d.allFinite() && gr.dot(d) < 0) {
+          ok = true;
+          break;
+        }
+      }
+      shift = shift == 0 ? 1e-8 * diag_scale : shift * 10;
+    }
+    timings_.factorization_s += seconds_since(t0);
+    if (!ok) {
+      r.failure = "no descent direction even with a diagonal shift";
+      return r;
+    }
+    factor_valid_ = true;
+    factor_dt_ = dt;
+    factor_red_ = red;
+    last_stale_move = std::numeric_limits<double>::infinity();
+    }
+    const double max_move = d.cwiseAbs().maxCoeff();
+    // Backtracking line search on P (Armijo).
+    t0 = Clock::now();
+    const double slope = gr.dot(d);
+    double alpha = 1;
+    Eigen::VectorXd x_try = x;
+    double P_try = P;
+    bool found = false;
+    for (int k = 0; k <= settings_.max_line_search_halvings; ++k) {
+      for (Eigen::Index i = 0; i < n; ++i)
+        if (red[i] >= 0) x_try[i] = x[i] + alpha * d[red[i]];
+      P_try = incremental_potential(x_try, x_hat, dt, terms, fixed);
+      if (std::isfinite(P_try) && P_try <= P + 1e-4 * alpha * slope) {
+        found = true;
+        break;
+      }
+      alpha *= 0.5;
+    }
+    timings_.line_search_s += seconds_since(t0);
+    if (stale && (!found || alpha < 1 || max_move > 0.5 * last_stale_move)) force_fresh = true;
+    if (stale) last_stale_move = max_move;
+    if (stale && !found) continue;  // retry this iteration with a fresh Hessian
+    if (!found) {
+      // At round-off level a step that cannot decrease P has converged.
+      if (max_move < 10 * settings_.tolerance_m) {
+        r.converged = true;
+        r.potential_end = P;
+        *x_end = x;
+        return r;
+      }
+      r.failure = "the line search found no decrease of the incremental potential";
+      return r;
+    }
+    x = x_try;
+    P = P_try;
+    if (alpha * max_move < settings_.tolerance_m) {
+      r.converged = true;
+      r.potential_end = P;
+      *x_end = x;
+      return r;
+    }
+  }
+  r.failure = "Newton did not converge in " + std::to_string(settings_.max_iterations) + " iterations";
+  return r;
+}
+
+void StepSizeController::accepted(int newton_iterations) {
+  if (newton_iterations <= easy_iterations) dt = std::min(dt_max, dt * growth);
+}
+
+bool StepSizeController::rejected() {
+  if (dt * 0.5 < dt_min) return false;
+  dt *= 0.5;
+  return true;
+}
+
+}  // namespace tf::sim
