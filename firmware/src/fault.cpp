@@ -26,6 +26,9 @@ const char* fault_name(FaultCause c) {
     case FaultCause::kHeatTimeout: return "heat_timeout";
     case FaultCause::kVentTimeout: return "vent_timeout";
     case FaultCause::kIoFailure: return "io_failure";
+    case FaultCause::kZoneNoRise: return "zone_no_rise";
+    case FaultCause::kPrestretchTimeout: return "prestretch_timeout";
+    case FaultCause::kPlugStall: return "plug_stall";
   }
   return "unknown";
 }
@@ -39,8 +42,8 @@ const char* fault_remedy(FaultCause c) {
     case FaultCause::kSheetBelowTarget: return "The sheet fell below its target while held: check for a failed zone, a draught, or the IR sensor.";
     case FaultCause::kSheetOverTemperature: return "The sheet exceeded its limit: check the recipe, the IR sensor and for a stuck heater output. Let it cool before reset.";
     case FaultCause::kZoneOverTemperature: return "A heater zone exceeded its maximum: check that zone's SSR and thermocouple. Let it cool before reset.";
-    case FaultCause::kHeaterBurnout: return "The temperature controller reports heater burnout: replace the zone's element or check its wiring.";
-    case FaultCause::kSsrShort: return "A zone heats with its output off: the SSR is probably shorted. Keep the contactor open and replace the SSR.";
+    case FaultCause::kHeaterBurnout: return "A zone draws no current with its output on (open element or burnout): check the element, its fuse and wiring.";
+    case FaultCause::kSsrShort: return "A zone draws current or heats with its output off: the SSR is probably shorted. Keep the contactor open and replace the SSR.";
     case FaultCause::kLoopBreak: return "A zone at full output did not warm: check the element, fuse, SSR and thermocouple placement.";
     case FaultCause::kSensorFault: return "A sensor is disconnected or out of range: check its wiring and the device's input settings.";
     case FaultCause::kVacuumTimeout: return "Vacuum not reached in time: check the pump, the seal around the sheet, the valves and the tank.";
@@ -53,6 +56,9 @@ const char* fault_remedy(FaultCause c) {
     case FaultCause::kHeatTimeout: return "The heat phase did not end in time: check the recipe's end condition, the sag beam or the IR sensor.";
     case FaultCause::kVentTimeout: return "The chamber did not return to atmosphere: check the vent valve.";
     case FaultCause::kIoFailure: return "A digital line or an output write failed: check the controller's I/O wiring and the logs.";
+    case FaultCause::kZoneNoRise: return "A heating zone did not warm as expected: check its element, SSR, fuse and that its sensor sits on the heater.";
+    case FaultCause::kPrestretchTimeout: return "The pre-stretch bubble did not reach the sag beam: check the air supply, the seal and the beam.";
+    case FaultCause::kPlugStall: return "The plug axis did not reach its position in time: check the plug drive, its mechanics and the recipe travel.";
   }
   return "";
 }

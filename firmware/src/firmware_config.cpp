@@ -29,6 +29,18 @@ const Field kFields[] = {
     {"has_sag_beam", nullptr, &FirmwareConfig::has_sag_beam, 1, 0, 0},
     {"has_blowoff", nullptr, &FirmwareConfig::has_blowoff, 1, 0, 0},
     {"has_drive_status", nullptr, &FirmwareConfig::has_drive_status, 1, 0, 0},
+    {"has_tank_pressure", nullptr, &FirmwareConfig::has_tank_pressure, 1, 0, 0},
+    {"has_prestretch_air", nullptr, &FirmwareConfig::has_prestretch_air, 1, 0, 0},
+    {"has_plug_output", nullptr, &FirmwareConfig::has_plug_output, 1, 0, 0},
+    {"has_plug_axis", nullptr, &FirmwareConfig::has_plug_axis, 1, 0, 0},
+    {"plug_max_speed_mm_s", &FirmwareConfig::plug_max_speed_m_s, nullptr, kMm, 1, 2000},
+    {"plug_travel_mm", &FirmwareConfig::plug_travel_m, nullptr, kMm, 1, 2000},
+    {"current_on_fraction", &FirmwareConfig::current_on_fraction, nullptr, 1, 0.1, 1.0},
+    {"current_off_fraction", &FirmwareConfig::current_off_fraction, nullptr, 1, 0.01, 0.9},
+    {"current_fault_s", &FirmwareConfig::current_fault_s, nullptr, 1, 0.05, 10},
+    {"zone_heating_gain_c", &FirmwareConfig::zone_heating_gain_c, nullptr, 1, 0.1, 100},
+    {"zone_check_gain_time_s", &FirmwareConfig::zone_check_gain_time_s, nullptr, 1, 1, 1800},
+    {"zone_watch_min_duty", &FirmwareConfig::zone_watch_min_duty, nullptr, 1, 0.05, 1.0},
     {"machine_max_sheet_c", &FirmwareConfig::machine_max_sheet_c, nullptr, 1, 20, 400},
     {"platform_max_speed_mm_s", &FirmwareConfig::platform_max_speed_m_s, nullptr, kMm, 1, 2000},
     {"platform_accel_mm_s2", &FirmwareConfig::platform_accel_m_s2, nullptr, kMm, 1, 20000},
@@ -104,13 +116,17 @@ FirmwareConfig parse_firmware_config(const nlohmann::json& section, const std::s
         if (!value.is_number() || !std::isfinite(value.get<double>()) || value.get<double>() <= 0)
           fail(where, name + "." + key, "must be a positive number");
         (key == "power_w" ? zc.power_w : zc.max_temperature_c) = value.get<double>();
-      } else if (key == "has_temperature_sensor") {
+      } else if (key == "has_temperature_sensor" || key == "has_current_sensor") {
         if (!value.is_boolean()) fail(where, name + "." + key, "must be true or false");
-        zc.has_temperature_sensor = value.get<bool>();
+        (key == "has_temperature_sensor" ? zc.has_temperature_sensor : zc.has_current_sensor) = value.get<bool>();
+      } else if (key == "nominal_current_a") {
+        if (!value.is_number() || !std::isfinite(value.get<double>()) || value.get<double>() < 0)
+          fail(where, name + "." + key, "must be a number >= 0 (0: power_w / 230 V)");
+        zc.nominal_current_a = value.get<double>();
       } else if (key == "name") {
         if (!value.is_string()) fail(where, name + ".name", "must be a string");
       } else {
-        fail(where, name + "." + key, "unknown field (zones take name, power_w, max_temperature_c, has_temperature_sensor)");
+        fail(where, name + "." + key, "unknown field (zones take name, power_w, max_temperature_c, has_temperature_sensor, has_current_sensor, nominal_current_a)");
       }
     }
     cfg.zones[i] = zc;
@@ -133,6 +149,9 @@ void validate_firmware_config(const FirmwareConfig& cfg, const std::string& wher
   if (cfg.sheet_min_c >= cfg.sheet_max_c) fail(where, "sheet_min_c", "must be below sheet_max_c");
   if (cfg.zone_min_c >= cfg.zone_max_c) fail(where, "zone_min_c", "must be below zone_max_c");
   if (cfg.pressure_min_kpa >= cfg.pressure_max_kpa) fail(where, "pressure_min_kpa", "must be below pressure_max_kpa");
+  if (cfg.current_off_fraction >= cfg.current_on_fraction)
+    fail(where, "current_off_fraction", "must be below current_on_fraction");
+  if (cfg.has_plug_output && cfg.has_plug_axis) fail(where, "has_plug_axis", "a machine has a plug output or a plug axis, not both");
 }
 
 double platform_move_timeout_s(const FirmwareConfig& cfg, double speed_m_s) {

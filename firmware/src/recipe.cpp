@@ -1,6 +1,7 @@
 // Recipe limits: a recipe above the material's or the machine's limit is refused at Start.
 #include "tf/fw/recipe.hpp"
 
+#include <algorithm>
 #include <cmath>
 
 namespace tf::fw {
@@ -43,10 +44,12 @@ const char* recipe_check_text(RecipeCheck c) {
     case RecipeCheck::kSpeedOutOfRange: return "platform speed outside (0, platform_max_speed]: fix raise/lower speed";
     case RecipeCheck::kVacuumOutOfRange: return "vacuum target outside [vacuum_min_kpa, -5 kPa]: fix vacuum_target_kpa";
     case RecipeCheck::kTimeOutOfRange: return "a phase time is out of range (see docs/firmware.md recipe table)";
-    case RecipeCheck::kNeedsMissingSensor: return "the recipe needs a sensor or valve this machine does not have (IR, sag beam, blow-off)";
-    case RecipeCheck::kBadEnum: return "material, heat_end or heater_mode has an unknown value";
+    case RecipeCheck::kNeedsMissingSensor: return "the recipe needs a sensor or valve this machine does not have (IR, sag beam, blow-off, pre-stretch air, plug, tank)";
+    case RecipeCheck::kBadEnum: return "material, heat_end, heater_mode, heat_stages, prestretch_end or plug_mode has an unknown value";
     case RecipeCheck::kNotReady: return "start refused: the machine is not Ready (sheet clamped, guard closed, platform down, no fault)";
     case RecipeCheck::kNotFinite: return "a recipe value is NaN or infinite";
+    case RecipeCheck::kSheetFormed: return "start refused: this sheet is already formed; load a fresh sheet (open and close the clamp, or command 4 sheet loaded)";
+    case RecipeCheck::kTankNotReady: return "start refused: the vacuum tank is above recipe_tank_min_kpa (or has no pressure reading); wait for the pump or clear recipe_use_tank";
   }
   return "unknown";
 }
@@ -57,18 +60,29 @@ bool in(double v, double lo, double hi) { return v >= lo && v <= hi; }
 
 RecipeCheck check_recipe(const Recipe& r, const FirmwareConfig& cfg) {
   if (static_cast<int>(r.material) >= kMaterialCount || static_cast<int>(r.heat_end) > 2 ||
-      static_cast<int>(r.heater_mode) > 1)
+      static_cast<int>(r.heater_mode) > 1 || r.heat_stages < 1 || r.heat_stages > kMaxHeatStages ||
+      static_cast<int>(r.prestretch_end) > 2 || static_cast<int>(r.plug_mode) > 2)
     return RecipeCheck::kBadEnum;
+  for (int s = 1; s < r.heat_stages; ++s) {
+    const HeatStage& st = r.stages[static_cast<std::size_t>(s - 1)];
+    if (static_cast<int>(st.heat_end) > 2 || static_cast<int>(st.heater_mode) > 1) return RecipeCheck::kBadEnum;
+  }
   const double values[] = {r.sheet_target_c, r.heat_time_s, r.heat_timeout_s, r.soak_s, r.raise_speed_m_s,
                            r.vacuum_target_kpa, r.vacuum_timeout_s, r.vacuum_hold_s, r.cool_s,
-                           r.blowoff_s, r.lower_speed_m_s};
+                           r.blowoff_s, r.lower_speed_m_s, r.standby_percent, r.prestretch_time_s,
+                           r.plug_speed_m_s, r.plug_travel_m, r.plug_dwell_s, r.tank_stage_s, r.tank_min_kpa};
   for (double v : values)
     if (!std::isfinite(v)) return RecipeCheck::kNotFinite;
+  for (const HeatStage& st : r.stages)
+    if (!std::isfinite(st.power_percent) || !std::isfinite(st.sheet_target_c) || !std::isfinite(st.time_s))
+      return RecipeCheck::kNotFinite;
   for (int z = 0; z < cfg.zone_count; ++z)
     if (!std::isfinite(r.zone_percent[static_cast<std::size_t>(z)])) return RecipeCheck::kNotFinite;
-  if (r.sheet_target_c > material_max_temperature_c(r.material)) return RecipeCheck::kAboveMaterialLimit;
-  if (r.sheet_target_c > cfg.machine_max_sheet_c || r.sheet_target_c > cfg.sheet_max_c)
-    return RecipeCheck::kAboveMachineLimit;
+  // Every stage's target is checked, whether or not the stage ends on it (a closed loop uses it).
+  double hottest = r.sheet_target_c;
+  for (int s = 1; s < r.heat_stages; ++s) hottest = std::max(hottest, r.stages[static_cast<std::size_t>(s - 1)].sheet_target_c);
+  if (hottest > material_max_temperature_c(r.material)) return RecipeCheck::kAboveMaterialLimit;
+  if (hottest > cfg.machine_max_sheet_c || hottest > cfg.sheet_max_c) return RecipeCheck::kAboveMachineLimit;
   double sum = 0.0;
   for (int z = 0; z < cfg.zone_count; ++z) {
     const double p = r.zone_percent[static_cast<std::size_t>(z)];
@@ -85,9 +99,28 @@ RecipeCheck check_recipe(const Recipe& r, const FirmwareConfig& cfg) {
     return RecipeCheck::kTimeOutOfRange;
   if (r.heat_end == HeatEnd::kTime && !(r.heat_time_s > 0.0 && r.heat_time_s < r.heat_timeout_s))
     return RecipeCheck::kTimeOutOfRange;
-  const bool needs_ir = r.heat_end == HeatEnd::kSheetTemperature || r.heater_mode == HeaterMode::kClosedLoopSheet;
-  if ((needs_ir && !cfg.has_ir_sensor) || (r.heat_end == HeatEnd::kSagBeam && !cfg.has_sag_beam) ||
-      (r.blowoff_s > 0.0 && !cfg.has_blowoff))
+  bool needs_ir = r.heat_end == HeatEnd::kSheetTemperature || r.heater_mode == HeaterMode::kClosedLoopSheet;
+  bool needs_sag = r.heat_end == HeatEnd::kSagBeam || r.prestretch_end == PrestretchEnd::kSagBeam;
+  for (int s = 1; s < r.heat_stages; ++s) {
+    const HeatStage& st = r.stages[static_cast<std::size_t>(s - 1)];
+    if (!in(st.power_percent, 0.0, 100.0) || (st.heater_mode == HeaterMode::kPercent && st.power_percent <= 0.0))
+      return RecipeCheck::kZonePercentOutOfRange;
+    if (st.heat_end == HeatEnd::kTime && !(st.time_s > 0.0 && st.time_s < r.heat_timeout_s))
+      return RecipeCheck::kTimeOutOfRange;
+    needs_ir = needs_ir || st.heat_end == HeatEnd::kSheetTemperature || st.heater_mode == HeaterMode::kClosedLoopSheet;
+    needs_sag = needs_sag || st.heat_end == HeatEnd::kSagBeam;
+  }
+  if (!in(r.standby_percent, 0.0, 30.0)) return RecipeCheck::kZonePercentOutOfRange;
+  if (!in(r.prestretch_time_s, 0.0, 60.0) || !in(r.plug_dwell_s, 0.0, 60.0) || !in(r.tank_stage_s, 0.0, 30.0) ||
+      (r.prestretch_end != PrestretchEnd::kNone && r.prestretch_time_s <= 0.0))
+    return RecipeCheck::kTimeOutOfRange;
+  if (r.plug_mode == PlugMode::kAxis &&
+      (!(r.plug_speed_m_s > 0.0 && r.plug_speed_m_s <= cfg.plug_max_speed_m_s) ||
+       !(r.plug_travel_m > 0.0 && r.plug_travel_m <= cfg.plug_travel_m)))
+    return RecipeCheck::kSpeedOutOfRange;
+  if ((needs_ir && !cfg.has_ir_sensor) || (needs_sag && !cfg.has_sag_beam) || (r.blowoff_s > 0.0 && !cfg.has_blowoff) ||
+      (r.prestretch_end != PrestretchEnd::kNone && !cfg.has_prestretch_air) ||
+      (r.plug_mode == PlugMode::kOutput && !cfg.has_plug_output) || (r.plug_mode == PlugMode::kAxis && !cfg.has_plug_axis))
     return RecipeCheck::kNeedsMissingSensor;
   return RecipeCheck::kOk;
 }

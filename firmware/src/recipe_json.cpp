@@ -33,7 +33,7 @@ nlohmann::json recipe_to_json(const Recipe& r, int zone_count) {
   encode_holding_registers(r, 0, regs);
   for (const auto& reg : hal::controller_register_map()) {
     if (reg.table != hal::RegisterTable::kHoldingRegister || reg.name.rfind("recipe_", 0) != 0) continue;
-    if (reg.zone >= zone_count) continue;
+    if (reg.value == hal::ControllerValue::kRecipeZonePercent && reg.zone >= zone_count) continue;
     j[reg.name.substr(7)] = from_raw(reg, regs[reg.address]);
   }
   return j;

@@ -27,6 +27,11 @@ double from_raw(const hal::ControllerRegister& reg, std::uint16_t raw) {
 }
 
 namespace {
+// Stage rows carry the 0-based stage (1 or 2) in `zone`; Recipe::stages holds stages 2 and 3.
+template <class R>
+auto& stage_of(R& rc, const hal::ControllerRegister& r) {
+  return rc.stages[static_cast<std::size_t>(std::clamp(r.zone - 1, 0, kMaxHeatStages - 2))];
+}
 std::uint16_t bits_of(std::initializer_list<bool> flags) {
   std::uint16_t v = 0;
   unsigned i = 0;
@@ -35,7 +40,8 @@ std::uint16_t bits_of(std::initializer_list<bool> flags) {
 }
 }  // namespace
 
-void encode_input_registers(const Outputs& out, const Inputs& in, int zone_count, std::span<std::uint16_t> regs) {
+void encode_input_registers(const Outputs& out, const Inputs& in, int zone_count, std::span<std::uint16_t> regs,
+                            std::uint32_t watchdog_feeds) {
   std::fill(regs.begin(), regs.end(), 0);
   const std::size_t zc = static_cast<std::size_t>(std::clamp(zone_count, 0, kMaxZones));
   std::uint16_t ssr = 0, hb = 0, hs = 0;
@@ -44,6 +50,8 @@ void encode_input_registers(const Outputs& out, const Inputs& in, int zone_count
     hb = static_cast<std::uint16_t>(hb | (in.zones[z].status_heater_burnout ? 1u << z : 0u));
     hs = static_cast<std::uint16_t>(hs | (in.zones[z].status_ssr_short ? 1u << z : 0u));
   }
+  hb = static_cast<std::uint16_t>(hb | out.zone_burnout_bits);
+  hs = static_cast<std::uint16_t>(hs | out.zone_ssr_short_bits);
   for (const auto& r : hal::controller_register_map()) {
     if (r.table != hal::RegisterTable::kInputRegister) continue;
     if (r.address + r.words > regs.size()) continue;
@@ -70,7 +78,8 @@ void encode_input_registers(const Outputs& out, const Inputs& in, int zone_count
         break;
       case V::kOutputBits:
         w = bits_of({out.heater_contactor, out.platform_run, out.vacuum_pump, out.vacuum_valve, out.tank_valve,
-                     out.vent_valve, out.blowoff_valve, out.cooling_fan, out.heater_power_limited});
+                     out.vent_valve, out.blowoff_valve, out.cooling_fan, out.heater_power_limited, out.prestretch_valve,
+                     out.plug_down || !in.plug_home, out.heater_standby});
         break;
       case V::kZoneSsrBits: w = ssr; break;
       case V::kZoneBurnoutBits: w = hb; break;
@@ -88,6 +97,14 @@ void encode_input_registers(const Outputs& out, const Inputs& in, int zone_count
         }
         break;
       }
+      case V::kStartRequestCount: w = out.start_request_count; break;
+      case V::kHeatStage: w = static_cast<std::uint16_t>(out.heat_stage); break;
+      case V::kSheetStatus: w = out.sheet_status; break;
+      case V::kTankPressureKpa: w = to_raw(r, in.tank_pressure_kpa.value); break;
+      case V::kPlugPositionMm: w = to_raw(r, in.plug_position_m.value * 1e3); break;
+      case V::kZoneLoopBreakBits: w = out.zone_loop_break_bits; break;
+      case V::kZoneCurrentA: w = z < zc && in.zones[z].current_a.valid ? to_raw(r, in.zones[z].current_a.value) : 0; break;
+      case V::kWatchdogFeeds: w = static_cast<std::uint16_t>(watchdog_feeds & 0xFFFFu); break;
       default: break;
     }
   }
@@ -117,6 +134,21 @@ void encode_holding_registers(const Recipe& rc, std::uint32_t heartbeat, std::sp
       case V::kRecipeCoolS: w = to_raw(r, rc.cool_s); break;
       case V::kRecipeBlowoffS: w = to_raw(r, rc.blowoff_s); break;
       case V::kRecipeZonePercent: w = to_raw(r, rc.zone_percent[static_cast<std::size_t>(r.zone)]); break;
+      case V::kRecipeHeatStages: w = static_cast<std::uint16_t>(rc.heat_stages); break;
+      case V::kRecipeStageHeaterMode: w = static_cast<std::uint16_t>(stage_of(rc, r).heater_mode); break;
+      case V::kRecipeStageHeatEnd: w = static_cast<std::uint16_t>(stage_of(rc, r).heat_end); break;
+      case V::kRecipeStagePowerPercent: w = to_raw(r, stage_of(rc, r).power_percent); break;
+      case V::kRecipeStageSheetTargetC: w = to_raw(r, stage_of(rc, r).sheet_target_c); break;
+      case V::kRecipeStageTimeS: w = to_raw(r, stage_of(rc, r).time_s); break;
+      case V::kRecipeStandbyPercent: w = to_raw(r, rc.standby_percent); break;
+      case V::kRecipePrestretchEnd: w = static_cast<std::uint16_t>(rc.prestretch_end); break;
+      case V::kRecipePrestretchTimeS: w = to_raw(r, rc.prestretch_time_s); break;
+      case V::kRecipePlugMode: w = static_cast<std::uint16_t>(rc.plug_mode); break;
+      case V::kRecipePlugSpeedMmS: w = to_raw(r, rc.plug_speed_m_s * 1e3); break;
+      case V::kRecipePlugTravelMm: w = to_raw(r, rc.plug_travel_m * 1e3); break;
+      case V::kRecipePlugDwellS: w = to_raw(r, rc.plug_dwell_s); break;
+      case V::kRecipeTankStageS: w = to_raw(r, rc.tank_stage_s); break;
+      case V::kRecipeTankMinKpa: w = to_raw(r, rc.tank_min_kpa); break;
       default: break;
     }
   }
@@ -147,6 +179,21 @@ void apply_recipe_write(const hal::ControllerRegister& r, std::uint16_t raw, Rec
     case V::kRecipeCoolS: rc.cool_s = v; break;
     case V::kRecipeBlowoffS: rc.blowoff_s = v; break;
     case V::kRecipeZonePercent: rc.zone_percent[static_cast<std::size_t>(r.zone)] = v; break;
+    case V::kRecipeHeatStages: rc.heat_stages = raw; break;
+    case V::kRecipeStageHeaterMode: stage_of(rc, r).heater_mode = static_cast<HeaterMode>(raw); break;
+    case V::kRecipeStageHeatEnd: stage_of(rc, r).heat_end = static_cast<HeatEnd>(raw); break;
+    case V::kRecipeStagePowerPercent: stage_of(rc, r).power_percent = v; break;
+    case V::kRecipeStageSheetTargetC: stage_of(rc, r).sheet_target_c = v; break;
+    case V::kRecipeStageTimeS: stage_of(rc, r).time_s = v; break;
+    case V::kRecipeStandbyPercent: rc.standby_percent = v; break;
+    case V::kRecipePrestretchEnd: rc.prestretch_end = static_cast<PrestretchEnd>(raw); break;
+    case V::kRecipePrestretchTimeS: rc.prestretch_time_s = v; break;
+    case V::kRecipePlugMode: rc.plug_mode = static_cast<PlugMode>(raw); break;
+    case V::kRecipePlugSpeedMmS: rc.plug_speed_m_s = v * 1e-3; break;
+    case V::kRecipePlugTravelMm: rc.plug_travel_m = v * 1e-3; break;
+    case V::kRecipePlugDwellS: rc.plug_dwell_s = v; break;
+    case V::kRecipeTankStageS: rc.tank_stage_s = v; break;
+    case V::kRecipeTankMinKpa: rc.tank_min_kpa = v; break;
     default: break;
   }
 }
@@ -170,7 +217,8 @@ std::string register_map_markdown() {
      << "are read with FC 04. A write outside the table, to a read-only register or outside a register's\n"
      << "range is answered with exception 02 (address) or 03 (value) and changes nothing; an FC 16 write\n"
      << "is applied only if every register in it is valid. `command` = 1 (start) is refused with\n"
-     << "exception 03 unless the state is Ready and the staged recipe passes the limit check.\n"
+     << "exception 03 unless the state is Ready and the staged recipe passes the limit check; the\n"
+     << "reason is then in `last_recipe_check` and `start_request_count` has moved on.\n"
      << "FC 01/02/05/15 (no coils or discrete inputs), FC 22 and FC 23 are refused.\n\n";
   for (auto t : {hal::RegisterTable::kHoldingRegister, hal::RegisterTable::kInputRegister}) {
     md << "## " << (t == hal::RegisterTable::kHoldingRegister ? "Holding registers (host writes)" : "Input registers (controller reports)")
@@ -194,7 +242,7 @@ std::string register_map_markdown() {
     md << "| " << c << " | " << fault_name(static_cast<FaultCause>(c)) << " | " << fault_remedy(static_cast<FaultCause>(c))
        << " |\n";
   md << "\n## Recipe check codes (`last_recipe_check`)\n\n| code | meaning |\n| --- | --- |\n";
-  for (int c = 0; c <= static_cast<int>(RecipeCheck::kNotFinite); ++c)
+  for (int c = 0; c < kRecipeCheckCount; ++c)
     md << "| " << c << " | " << recipe_check_text(static_cast<RecipeCheck>(c)) << " |\n";
   return md.str();
 }

@@ -32,9 +32,11 @@ struct Builder {
 std::vector<ControllerRegister> build() {
   Builder b;
   // --- holding registers: what the host writes ---
-  b.add(V::kCommand, "command", kH, "", 1, false, kRW, 0, 3,
-        "Write 1 = start (accepted only in Ready with a valid recipe), 2 = abort, 3 = reset (returns to Idle only "
-        "once the fault's cause is gone; never restarts a cycle). Reads 0.");
+  b.add(V::kCommand, "command", kH, "", 1, false, kRW, 0, 4,
+        "Write 1 = start (accepted only in Ready with a valid recipe; a refused start sets last_recipe_check and "
+        "counts in start_request_count), 2 = abort, 3 = reset (returns to Idle only once the fault's cause is gone; "
+        "never restarts a cycle), 4 = sheet loaded (an operator confirms a fresh sheet in the clamp after Done, "
+        "instead of opening and closing the clamp). Reads 0.");
   b.add(V::kHeartbeat, "heartbeat", kH, "", 1, false, kRW, 0, 65535,
         "Host heartbeat: write a changing value at least every host_heartbeat_timeout_s while a cycle runs.");
   b.add(V::kRecipeMaterial, "recipe_material", kH, "", 1, false, kRW, 0, 6,
@@ -64,8 +66,48 @@ std::vector<ControllerRegister> build() {
   for (int z = 0; z < kControllerMaxZones; ++z)
     b.add(V::kRecipeZonePercent, "recipe_zone_" + std::to_string(z + 1) + "_percent", kH, "percent", 0.1, false, kRW, 0,
           100, "Heater zone " + std::to_string(z + 1) + " power (duty over the time base); zones beyond zone_count are ignored.", z);
+  // Protocol 2 (appended so the version-1 addresses above stay where they were).
+  b.add(V::kRecipeHeatStages, "recipe_heat_stages", kH, "", 1, false, kRW, 1, 3,
+        "Heat stages run in order: stage 1 is recipe_heater_mode / recipe_heat_end / recipe_sheet_target_c / "
+        "recipe_heat_time_s with the zone percents; stages 2 and 3 are the recipe_stage_N_* registers. "
+        "recipe_heat_timeout_s bounds the whole heat.");
+  for (int s = 2; s <= kControllerMaxHeatStages; ++s) {
+    const std::string n = "recipe_stage_" + std::to_string(s) + "_";
+    const std::string st = "Heat stage " + std::to_string(s) + ": ";
+    b.add(V::kRecipeStageHeaterMode, n + "heater_mode", kH, "", 1, false, kRW, 0, 1,
+          st + "0 = the zone percents scaled by its power_percent; 1 = closed loop on its sheet_target_c.", s - 1);
+    b.add(V::kRecipeStageHeatEnd, n + "heat_end", kH, "", 1, false, kRW, 0, 2,
+          st + "ends on 0 = sheet IR >= its sheet_target_c, 1 = sag beam broken, 2 = its time_s.", s - 1);
+    b.add(V::kRecipeStagePowerPercent, n + "power_percent", kH, "percent", 0.1, false, kRW, 0, 100,
+          st + "scale of the zone percents (heater_mode 0), or the closed loop's output cap (heater_mode 1).", s - 1);
+    b.add(V::kRecipeStageSheetTargetC, n + "sheet_target_c", kH, "degC", 0.1, true, kRW, 20, 400,
+          st + "sheet target (end 0 and closed loop); checked against the material's and machine's limits.", s - 1);
+    b.add(V::kRecipeStageTimeS, n + "time_s", kH, "s", 0.1, false, kRW, 0, 3600, st + "duration when its heat_end = 2.", s - 1);
+  }
+  b.add(V::kRecipeStandbyPercent, "recipe_standby_percent", kH, "percent", 0.1, false, kRW, 0, 30,
+        "Heater standby power between cycles (Ready and Done with the guard closed, zone percents scaled by this); "
+        "0 = heaters off between cycles. Never on in Idle, Aborted or Fault.");
+  b.add(V::kRecipePrestretchEnd, "recipe_prestretch_end", kH, "", 1, false, kRW, 0, 2,
+        "Pre-stretch bubble before the raise (air under the sheet, vent closed): 0 = none, 1 = until the sag beam "
+        "sees the bubble (recipe_prestretch_time_s is then its timeout), 2 = for recipe_prestretch_time_s.");
+  b.add(V::kRecipePrestretchTimeS, "recipe_prestretch_time_s", kH, "s", 0.1, false, kRW, 0, 60,
+        "Pre-stretch time (end 2) or timeout (end 1, otherwise fault prestretch_timeout).");
+  b.add(V::kRecipePlugMode, "recipe_plug_mode", kH, "", 1, false, kRW, 0, 2,
+        "Plug assist after the raise, before the vacuum: 0 = none, 1 = a pneumatic plug output (down for "
+        "recipe_plug_dwell_s), 2 = a plug axis driven recipe_plug_travel_mm at recipe_plug_speed_mm_s.");
+  b.add(V::kRecipePlugSpeedMmS, "recipe_plug_speed_mm_s", kH, "mm/s", 0.1, false, kRW, 0.1, 2000,
+        "Plug axis speed (plug_mode 2), at most the machine's plug_max_speed.");
+  b.add(V::kRecipePlugTravelMm, "recipe_plug_travel_mm", kH, "mm", 0.1, false, kRW, 0, 1000,
+        "Plug axis travel down from home (plug_mode 2), at most the machine's plug_travel.");
+  b.add(V::kRecipePlugDwellS, "recipe_plug_dwell_s", kH, "s", 0.1, false, kRW, 0, 60,
+        "Plug held down before the vacuum starts (both plug modes); it retracts at Release.");
+  b.add(V::kRecipeTankStageS, "recipe_tank_stage_s", kH, "s", 0.1, false, kRW, 0, 30,
+        "Vacuum staged from the tank first (recipe_use_tank = 1): the chamber opens to the evacuated tank alone "
+        "until its pressure is within 2 kPa of the tank's or this time has passed, then the pump valve opens.");
+  b.add(V::kRecipeTankMinKpa, "recipe_tank_min_kpa", kH, "kPa", 0.1, true, kRW, -101.3, 0,
+        "With recipe_use_tank = 1 a start is refused (last_recipe_check 12) while tank_pressure_kpa is above this.");
   // --- input registers: what the controller reports ---
-  b.add(V::kProtocolVersion, "protocol_version", kI, "", 1, false, kR, 0, 65535, "Register map version (1).");
+  b.add(V::kProtocolVersion, "protocol_version", kI, "", 1, false, kR, 0, 65535, "Register map version (2).");
   b.add(V::kState, "state", kI, "", 1, false, kR, 0, 65535, "Form-cycle state code (table below).");
   b.add(V::kFaultCause, "fault_cause", kI, "", 1, false, kR, 0, 65535, "First fault since the last reset (code table below); 0 none.");
   b.add(V::kFaultBitsLow, "fault_bits_low", kI, "", 1, false, kR, 0, 65535, "Latched fault bits 0-15: bit (code - 1).");
@@ -84,10 +126,11 @@ std::vector<ControllerRegister> build() {
         "Switches: bit 0 e-stop circuit ok, 1 guard closed, 2 sheet clamped, 3 top limit, 4 bottom limit, 5 sag beam broken, 6 drive fault.");
   b.add(V::kOutputBits, "output_bits", kI, "", 1, false, kR, 0, 65535,
         "Outputs: bit 0 heater contactor, 1 platform run, 2 vacuum pump, 3 vacuum valve, 4 tank valve, 5 vent valve, "
-        "6 blow-off valve, 7 cooling fan, 8 heater power limited by the peak.");
+        "6 blow-off valve, 7 cooling fan, 8 heater power limited by the peak, 9 pre-stretch air valve, 10 plug down "
+        "(output or axis away from home), 11 heaters at standby power.");
   b.add(V::kZoneSsrBits, "zone_ssr_bits", kI, "", 1, false, kR, 0, 65535, "Zone SSR outputs this tick, bit z = zone z+1.");
-  b.add(V::kZoneBurnoutBits, "zone_burnout_bits", kI, "", 1, false, kR, 0, 65535, "Heater-burnout status per zone.");
-  b.add(V::kZoneSsrShortBits, "zone_ssr_short_bits", kI, "", 1, false, kR, 0, 65535, "SSR-short status per zone.");
+  b.add(V::kZoneBurnoutBits, "zone_burnout_bits", kI, "", 1, false, kR, 0, 65535, "Per zone: no heater current with its SSR on (CT input), or the temperature controller's HB bit: open element.");
+  b.add(V::kZoneSsrShortBits, "zone_ssr_short_bits", kI, "", 1, false, kR, 0, 65535, "Per zone: heater current with its SSR off (CT), the controller's HS bit, or its temperature rising with every output off.");
   b.add(V::kHeatPowerW, "heat_power_w", kI, "W", 1, false, kR, 0, 65535, "Zone power switched on this tick (never above the peak).");
   b.add(V::kZoneCount, "zone_count", kI, "", 1, false, kR, 0, 16, "Configured heater zones.");
   for (int z = 0; z < kControllerMaxZones; ++z)
@@ -99,6 +142,27 @@ std::vector<ControllerRegister> build() {
   b.add(V::kFaultRemedyText, "fault_remedy_text", kI, "", 1, false, kR, 0, 65535,
         "What to check for the latched fault: ASCII, two characters per register (high byte first), NUL-padded.", -1,
         kFaultRemedyTextWords);
+  // Protocol 2 (appended).
+  b.add(V::kStartRequestCount, "start_request_count", kI, "", 1, false, kR, 0, 65535,
+        "Start requests seen (accepted or refused; wraps): a host that wrote start reads last_recipe_check once this "
+        "has changed to learn why a start was refused.");
+  b.add(V::kHeatStage, "heat_stage", kI, "", 1, false, kR, 0, 3, "Heat stage running (1..3) in Heat; 0 otherwise.");
+  b.add(V::kSheetStatus, "sheet_status", kI, "", 1, false, kR, 0, 2,
+        "0 = no sheet clamped, 1 = a fresh sheet, 2 = this sheet is formed: open and close the clamp, or write "
+        "command 4 (sheet loaded), before the next start.");
+  b.add(V::kTankPressureKpa, "tank_pressure_kpa", kI, "kPa", 0.1, true, kR, -3276.8, 3276.7,
+        "Vacuum tank pressure, gauge (machines with a tank pressure input; 0 otherwise).");
+  b.add(V::kPlugPositionMm, "plug_position_mm", kI, "mm", 0.1, true, kR, -3276.8, 3276.7,
+        "Plug axis position below home (plug axis machines; 0 otherwise).");
+  b.add(V::kZoneLoopBreakBits, "zone_loop_break_bits", kI, "", 1, false, kR, 0, 65535,
+        "Per zone: at full output without a temperature rise (loop break), or heating with its output off past the "
+        "runaway watch.");
+  for (int z = 0; z < kControllerMaxZones; ++z)
+    b.add(V::kZoneCurrentA, "zone_" + std::to_string(z + 1) + "_current_a", kI, "A", 0.01, false, kR, 0, 655.35,
+          "Heater zone " + std::to_string(z + 1) + " current from its CT input (0 where the zone has none).", z);
+  b.add(V::kWatchdogFeeds, "watchdog_feeds", kI, "", 1, false, kR, 0, 65535,
+        "Times the control loop has fed the hardware watchdog (wraps; stays still when the loop is unhealthy or "
+        "no watchdog is configured).");
   return b.rows;
 }
 

@@ -75,6 +75,49 @@ TEST(RegisterMap, RecipeRoundTripsThroughTheHoldingRegisters) {
   for (int z = 0; z < kMaxZones; ++z) EXPECT_NEAR(back.zone_percent[static_cast<std::size_t>(z)], 5.5 * z, 1e-9);
 }
 
+TEST(RegisterMap, Protocol2RecipeFieldsRoundTripAndKeepVersion1Addresses) {
+  // Version-1 addresses stay where they were (hosts built against protocol 1 still work).
+  EXPECT_EQ(hal::find_controller_register("recipe_zone_16_percent")->address, 32);
+  EXPECT_EQ(hal::find_controller_register("fault_remedy_text")->address, 53);
+  EXPECT_EQ(hal::find_controller_register("recipe_heat_stages")->address, 33);
+  Recipe r;
+  r.heat_stages = 3;
+  r.stages[0] = {HeaterMode::kClosedLoopSheet, HeatEnd::kSheetTemperature, 80.0, 155.5, 0.0};
+  r.stages[1] = {HeaterMode::kPercent, HeatEnd::kTime, 35.5, 150.0, 12.5};
+  r.standby_percent = 12.5;
+  r.prestretch_end = PrestretchEnd::kSagBeam;
+  r.prestretch_time_s = 7.5;
+  r.plug_mode = PlugMode::kAxis;
+  r.plug_speed_m_s = 0.0333;
+  r.plug_travel_m = 0.0421;
+  r.plug_dwell_s = 2.5;
+  r.tank_stage_s = 3.5;
+  r.tank_min_kpa = -61.5;
+  std::vector<std::uint16_t> regs(hal::controller_table_size(hal::RegisterTable::kHoldingRegister));
+  encode_holding_registers(r, 0, regs);
+  EXPECT_EQ(regs[hal::find_controller_register("recipe_stage_3_power_percent")->address], 355);
+  EXPECT_EQ(regs[hal::find_controller_register("recipe_stage_2_sheet_target_c")->address], 1555);
+  Recipe back;
+  for (const auto& reg : hal::controller_register_map())
+    if (reg.table == hal::RegisterTable::kHoldingRegister && reg.name.rfind("recipe_", 0) == 0)
+      apply_recipe_write(reg, regs[reg.address], back);
+  EXPECT_EQ(back.heat_stages, 3);
+  EXPECT_EQ(back.stages[0].heater_mode, HeaterMode::kClosedLoopSheet);
+  EXPECT_EQ(back.stages[0].heat_end, HeatEnd::kSheetTemperature);
+  EXPECT_NEAR(back.stages[0].power_percent, 80.0, 1e-9);
+  EXPECT_EQ(back.stages[1].heat_end, HeatEnd::kTime);
+  EXPECT_NEAR(back.stages[1].time_s, 12.5, 1e-9);
+  EXPECT_NEAR(back.standby_percent, 12.5, 1e-9);
+  EXPECT_EQ(back.prestretch_end, PrestretchEnd::kSagBeam);
+  EXPECT_NEAR(back.prestretch_time_s, 7.5, 1e-9);
+  EXPECT_EQ(back.plug_mode, PlugMode::kAxis);
+  EXPECT_NEAR(back.plug_speed_m_s, 0.0333, 1e-9);
+  EXPECT_NEAR(back.plug_travel_m, 0.0421, 1e-9);
+  EXPECT_NEAR(back.plug_dwell_s, 2.5, 1e-9);
+  EXPECT_NEAR(back.tank_stage_s, 3.5, 1e-9);
+  EXPECT_NEAR(back.tank_min_kpa, -61.5, 1e-9);
+}
+
 TEST(RegisterMap, StatusEncodesTheRemedyTextAndBits) {
   Outputs o;
   o.state = State::kFault;

@@ -35,7 +35,7 @@ inline constexpr int kStateCount = 12;
 bool is_cycle_state(State s);
 
 // One-shot operator/host commands (register `command`).
-enum class Command : std::uint16_t { kNone = 0, kStart = 1, kAbort = 2, kReset = 3 };
+enum class Command : std::uint16_t { kNone = 0, kStart = 1, kAbort = 2, kReset = 3, kSheetLoaded = 4 };
 
 // A value read from a field device, with its validity and the time it was read.
 struct SensorValue {
@@ -48,6 +48,7 @@ struct ZoneInput {
   SensorValue temperature_c;     // heater element / zone temperature
   bool status_heater_burnout = false;  // temperature controller HB bit
   bool status_ssr_short = false;       // temperature controller HS bit
+  SensorValue current_a;               // CT input (valid only on zones that have one)
 };
 
 struct Inputs {
@@ -67,6 +68,9 @@ struct Inputs {
   SensorValue drive_speed_m_s;       // drive's actual speed (for telemetry)
   bool drive_fault = false;          // drive status word reports a fault
   double drive_updated_s = -1.0;     // last successful drive status read
+  SensorValue tank_pressure_kpa;     // vacuum tank transducer, gauge (machines with one)
+  SensorValue plug_position_m;       // plug axis position below home (plug-axis machines)
+  bool plug_home = true;             // plug at its home (up) position
   // Host.
   Command command = Command::kNone;  // delivered once
   std::uint32_t heartbeat = 0;       // any change counts as a heartbeat
@@ -85,6 +89,10 @@ struct Outputs {
   bool vent_valve = true;     // chamber ↔ atmosphere (safe: open)
   bool blowoff_valve = false;
   bool cooling_fan = false;
+  bool prestretch_valve = false;    // air under the sheet (pre-stretch bubble)
+  bool plug_down = false;           // pneumatic plug output (safe: off = up)
+  double plug_speed_m_s = 0.0;      // plug axis, signed: + down, − up (safe: 0)
+  bool heater_standby = false;      // heaters at standby power between cycles
   // Status for the host.
   State state = State::kIdle;
   FaultCause fault_cause = FaultCause::kNone;  // first fault seen (latched)
@@ -95,6 +103,12 @@ struct Outputs {
   double phase_elapsed_s = 0.0;
   double heat_power_w = 0.0;  // zone power switched on this tick (≤ configured peak)
   bool heater_power_limited = false;  // the peak limit shortened some zone's window
+  int heat_stage = 0;                 // 1..3 in Heat, 0 otherwise
+  std::uint16_t sheet_status = 0;     // hal::SheetStatus
+  std::uint16_t start_request_count = 0;
+  std::uint16_t zone_burnout_bits = 0;     // detected per zone (current / HB bit)
+  std::uint16_t zone_ssr_short_bits = 0;   // detected per zone (current / HS bit / rise with all off)
+  std::uint16_t zone_loop_break_bits = 0;  // detected per zone (loop break / zone no-rise)
 };
 
 // The safe state every fault forces: heaters off, contactor open, pump off, vacuum and tank

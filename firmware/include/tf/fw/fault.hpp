@@ -28,8 +28,11 @@ enum class FaultCause : std::uint16_t {
   kHeatTimeout = 18,           // heat end condition not met within the recipe's heat timeout
   kVentTimeout = 19,           // chamber not back at atmosphere in time
   kIoFailure = 20,             // a digital line read or an output write failed
+  kZoneNoRise = 21,            // a zone heating toward its window did not gain (verify_heater on the zone)
+  kPrestretchTimeout = 22,     // the pre-stretch bubble did not reach the sag beam in time
+  kPlugStall = 23,             // the plug axis did not reach its position in time
 };
-inline constexpr int kFaultCauseCount = 21;
+inline constexpr int kFaultCauseCount = 24;
 
 constexpr std::uint32_t fault_bit(FaultCause c) {
   return c == FaultCause::kNone ? 0u : (1u << (static_cast<unsigned>(c) - 1u));

@@ -24,6 +24,8 @@ struct ZoneConfig {
   double power_w = 1000.0;           // installed power of the zone's elements
   double max_temperature_c = 450.0;  // absolute limit of the zone temperature
   bool has_temperature_sensor = true;
+  bool has_current_sensor = false;   // a CT on the zone's supply (io: a current input)
+  double nominal_current_a = 0.0;    // expected current with the SSR on (0: power_w / 230 V)
 };
 
 struct FirmwareConfig {
@@ -38,6 +40,12 @@ struct FirmwareConfig {
   bool has_sag_beam = true;
   bool has_blowoff = false;
   bool has_drive_status = true;  // the platform drive is a polled field device
+  bool has_tank_pressure = false;   // a transducer on the vacuum tank
+  bool has_prestretch_air = false;  // an air valve under the sheet (pre-stretch bubble)
+  bool has_plug_output = false;     // a pneumatic plug assist (one output)
+  bool has_plug_axis = false;       // a plug assist axis (its own drive)
+  double plug_max_speed_m_s = 0.1;
+  double plug_travel_m = 0.1;
   // Limits.
   double machine_max_sheet_c = 220.0;
   double platform_max_speed_m_s = 0.2;
@@ -67,6 +75,17 @@ struct FirmwareConfig {
   double loop_break_below_c = 300.0;  // above this a zone at full output may be at equilibrium
   double ssr_short_settle_s = 20.0;
   double ssr_short_rise_c = 5.0;
+  // Heater current (CT): "on" means at least this fraction of the nominal current, "off" at
+  // most this fraction; a mismatch must last current_fault_s (CT filter and SSR zero-cross).
+  double current_on_fraction = 0.5;
+  double current_off_fraction = 0.2;
+  double current_fault_s = 0.5;
+  // Zone verify_heater: a zone heating toward a higher temperature must gain
+  // zone_heating_gain_c within zone_check_gain_time_s while its duty is at least
+  // zone_watch_min_duty (zones without a current sensor rely on this and on loop break).
+  double zone_heating_gain_c = 2.0;
+  double zone_check_gain_time_s = 60.0;
+  double zone_watch_min_duty = 0.5;
   // Closed loop on the sheet (PI on the IR temperature, output scales the zone profile).
   double loop_kp_per_c = 0.05;
   double loop_ki_per_c_s = 0.002;

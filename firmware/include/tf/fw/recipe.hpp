@@ -18,6 +18,20 @@ double material_max_temperature_c(Material m);  // kCustom: the machine limit on
 enum class HeatEnd : std::uint16_t { kSheetTemperature = 0, kSagBeam = 1, kTime = 2 };
 enum class HeaterMode : std::uint16_t { kPercent = 0, kClosedLoopSheet = 1 };
 
+// Stages 2 and 3 of the heat (stage 1 is the recipe's own heater_mode / heat_end / target /
+// time with the zone percents).
+struct HeatStage {
+  HeaterMode heater_mode = HeaterMode::kPercent;
+  HeatEnd heat_end = HeatEnd::kTime;
+  double power_percent = 100.0;  // scales the zone percents (percent) / caps the loop output
+  double sheet_target_c = 160.0;
+  double time_s = 10.0;
+};
+inline constexpr int kMaxHeatStages = 3;
+
+enum class PrestretchEnd : std::uint16_t { kNone = 0, kSagBeam = 1, kTime = 2 };
+enum class PlugMode : std::uint16_t { kNone = 0, kOutput = 1, kAxis = 2 };
+
 struct Recipe {
   Material material = Material::kHips;
   HeaterMode heater_mode = HeaterMode::kPercent;
@@ -35,6 +49,18 @@ struct Recipe {
   double cool_s = 20.0;
   double blowoff_s = 0.0;            // 0: no blow-off air
   double lower_speed_m_s = 0.05;
+  // Protocol 2.
+  int heat_stages = 1;                  // 1..3
+  std::array<HeatStage, kMaxHeatStages - 1> stages{};  // stages 2 and 3
+  double standby_percent = 0.0;         // heater standby between cycles (scales the zone percents)
+  PrestretchEnd prestretch_end = PrestretchEnd::kNone;
+  double prestretch_time_s = 5.0;       // end kTime: duration; end kSagBeam: timeout
+  PlugMode plug_mode = PlugMode::kNone;
+  double plug_speed_m_s = 0.05;
+  double plug_travel_m = 0.05;
+  double plug_dwell_s = 1.0;
+  double tank_stage_s = 2.0;            // chamber to the tank alone before the pump valve opens
+  double tank_min_kpa = -50.0;          // tank must be at or below this at start (use_tank)
 };
 
 enum class RecipeCheck : std::uint16_t {
@@ -49,7 +75,10 @@ enum class RecipeCheck : std::uint16_t {
   kBadEnum = 8,
   kNotReady = 9,            // Start outside Ready
   kNotFinite = 10,          // a NaN or infinite value
+  kSheetFormed = 11,        // Start on a sheet already formed: reload (clamp open/close or sheet loaded)
+  kTankNotReady = 12,       // use_tank and the tank above tank_min_kpa (or no tank pressure reading)
 };
+inline constexpr int kRecipeCheckCount = 13;
 const char* recipe_check_text(RecipeCheck c);
 RecipeCheck check_recipe(const Recipe& r, const FirmwareConfig& cfg);
 

@@ -15,7 +15,9 @@ std::uint16_t to_raw(const hal::ControllerRegister& reg, double value);
 double from_raw(const hal::ControllerRegister& reg, std::uint16_t raw);
 
 // Fills `regs` (controller_table_size(input) entries) from a status snapshot.
-void encode_input_registers(const Outputs& out, const Inputs& in, int zone_count, std::span<std::uint16_t> regs);
+// watchdog_feeds: the runtime's count of hardware-watchdog feeds.
+void encode_input_registers(const Outputs& out, const Inputs& in, int zone_count, std::span<std::uint16_t> regs,
+                            std::uint32_t watchdog_feeds = 0);
 // Fills `regs` (controller_table_size(holding) entries) from the staged recipe.
 void encode_holding_registers(const Recipe& recipe, std::uint32_t heartbeat, std::span<std::uint16_t> regs);
 // True if `raw` is an allowed value of the holding register (range of the table row).

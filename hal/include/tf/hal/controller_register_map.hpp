@@ -24,16 +24,23 @@ enum class ControllerValue : std::uint16_t {
   kRecipeHeatTimeoutS, kRecipeSoakS, kRecipeRaiseSpeedMmS, kRecipeLowerSpeedMmS,
   kRecipeVacuumTargetKpa, kRecipeVacuumTimeoutS, kRecipeVacuumHoldS, kRecipeUseTank, kRecipeCoolS,
   kRecipeBlowoffS, kRecipeZonePercent,
+  // protocol 2: heat stages, standby, pre-stretch, plug assist, tank staging
+  kRecipeHeatStages, kRecipeStageHeaterMode, kRecipeStageHeatEnd, kRecipeStagePowerPercent, kRecipeStageSheetTargetC,
+  kRecipeStageTimeS, kRecipeStandbyPercent, kRecipePrestretchEnd, kRecipePrestretchTimeS, kRecipePlugMode,
+  kRecipePlugSpeedMmS, kRecipePlugTravelMm, kRecipePlugDwellS, kRecipeTankStageS, kRecipeTankMinKpa,
   // input registers
   kProtocolVersion, kState, kFaultCause, kFaultBitsLow, kFaultBitsHigh, kFaultZone, kLastRecipeCheck,
   kCycleCountLow, kCycleCountHigh, kPhaseElapsedS, kSheetTemperatureC, kChamberPressureKpa,
   kPlatformSpeedCommandMmS, kDriveSpeedMmS, kInputBits, kOutputBits, kZoneSsrBits, kZoneBurnoutBits,
   kZoneSsrShortBits, kHeatPowerW, kZoneCount, kZoneTemperatureC, kZoneDutyPercent, kFaultRemedyText,
+  // protocol 2
+  kStartRequestCount, kHeatStage, kSheetStatus, kTankPressureKpa, kPlugPositionMm, kZoneLoopBreakBits,
+  kZoneCurrentA, kWatchdogFeeds,
 };
 
 struct ControllerRegister {
   ControllerValue value;
-  int zone = -1;  // 0-based zone for per-zone items, −1 otherwise
+  int zone = -1;  // 0-based zone for per-zone items, 0-based heat stage (1, 2) for stage items, −1 otherwise
   std::string name;
   RegisterTable table;
   std::uint16_t address;
@@ -47,15 +54,19 @@ struct ControllerRegister {
 };
 
 inline constexpr int kControllerMaxZones = 16;
-inline constexpr std::uint16_t kControllerProtocolVersion = 1;
+inline constexpr std::uint16_t kControllerProtocolVersion = 2;
 inline constexpr std::uint16_t kFaultRemedyTextWords = 80;  // 160 characters
+
+inline constexpr int kControllerMaxHeatStages = 3;
 
 // Bits of kInputBits and kOutputBits.
 enum InputBit : unsigned { kInEstopOk = 0, kInGuardClosed, kInSheetClamped, kInTopLimit, kInBottomLimit, kInSagBeam, kInDriveFault };
 enum OutputBit : unsigned {
   kOutContactor = 0, kOutPlatformRun, kOutVacuumPump, kOutVacuumValve, kOutTankValve, kOutVentValve,
-  kOutBlowoffValve, kOutCoolingFan, kOutPowerLimited
+  kOutBlowoffValve, kOutCoolingFan, kOutPowerLimited, kOutPrestretchAir, kOutPlugDown, kOutHeaterStandby
 };
+// Values of kSheetStatus.
+enum SheetStatus : std::uint16_t { kSheetNone = 0, kSheetFresh = 1, kSheetFormed = 2 };
 
 // The whole table, sorted by table then address.
 std::span<const ControllerRegister> controller_register_map();
