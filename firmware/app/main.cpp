@@ -107,6 +107,11 @@ int main(int argc, char** argv) {
   cli.add_option("--rtu-baud", o.server.rtu_baud, "RTU baud rate")->capture_default_str();
   cli.add_option("--rtu-parity", o.server.rtu_parity, "RTU parity: N, E or O")->capture_default_str();
   cli.add_option("--rtu-stop-bits", o.server.rtu_stop_bits, "RTU stop bits")->capture_default_str();
+  cli.add_option("--max-clients", o.server.max_clients,
+                 "Modbus TCP connections served at once; when full, a new one closes the least recently active")
+      ->capture_default_str()->check(CLI::Range(1, 256));
+  cli.add_option("--idle-timeout-s", o.server.idle_timeout_s, "Close a Modbus TCP connection silent this long")
+      ->capture_default_str()->check(CLI::Range(0.5, 86400.0));
   cli.add_option("--unit-id", o.server.unit_id, "RTU unit id of the controller")->capture_default_str()->check(CLI::Range(1, 247));
   cli.add_flag("--hil", o.hil, "Run against the simulated machine in this process (field devices over loopback Modbus)");
   cli.add_option("--hil-speed", o.hil_speed, "--hil: simulated seconds per wall second")->capture_default_str()->check(CLI::Range(0.1, 50.0));

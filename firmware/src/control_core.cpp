@@ -7,6 +7,8 @@
 #include <algorithm>
 #include <cmath>
 
+#include "tf/hal/controller_register_map.hpp"
+
 namespace tf::fw {
 
 const char* state_name(State s) {
@@ -198,6 +200,14 @@ void ControlCore::check_heaters(const Inputs& in, double now_s) {
   }
 }
 
+void ControlCore::track_sheet(const Inputs& in) {
+  // The sheet counts as formed from the raise on (the mould or the bubble has stretched it),
+  // whatever ends the cycle afterwards: Done, abort or fault.
+  if (!in.sheet_clamped) sheet_formed_ = false;
+  if (in.command == Command::kSheetLoaded && in.sheet_clamped && !is_cycle_state(out_.state)) sheet_formed_ = false;
+  out_.sheet_status = !in.sheet_clamped ? hal::kSheetNone : sheet_formed_ ? hal::kSheetFormed : hal::kSheetFresh;
+}
+
 void ControlCore::enter(State s, double now_s) {
   out_.state = s;
   state_since_s_ = now_s;
@@ -214,6 +224,9 @@ void ControlCore::enter(State s, double now_s) {
       break;
     case State::kVacuum:
       vacuum_reached_ = false;
+      break;
+    case State::kRaise:
+      sheet_formed_ = true;
       break;
     default:
       break;
@@ -269,13 +282,13 @@ void ControlCore::run_state(const Inputs& in, double now_s) {
   apply_safe_outputs(out_);
   switch (out_.state) {
     case State::kIdle:
-      if (in.sheet_clamped && in.guard_closed && in.platform_bottom_limit) enter(State::kReady, now_s);
-      if (in.command == Command::kStart) out_.last_recipe_check = RecipeCheck::kNotReady;
+      // A formed sheet never makes the machine Ready again: the operator must take it out
+      // (clamp opened, then closed on a fresh sheet) or confirm a fresh one (sheet loaded).
+      if (in.sheet_clamped && in.guard_closed && in.platform_bottom_limit && !sheet_formed_) enter(State::kReady, now_s);
       break;
     case State::kReady:
       if (!in.sheet_clamped || !in.guard_closed || !in.platform_bottom_limit) {
         enter(State::kIdle, now_s);
-        if (in.command == Command::kStart) out_.last_recipe_check = RecipeCheck::kNotReady;
         break;
       }
       if (in.command == Command::kStart) {
@@ -393,7 +406,10 @@ void ControlCore::run_state(const Inputs& in, double now_s) {
       ramp_platform(-recipe_.lower_speed_m_s, dt);
       break;
     case State::kDone:
-      if (!in.sheet_clamped || in.command == Command::kReset) enter(State::kIdle, now_s);
+      // Back to Idle once the sheet is out, on reset, or when a fresh sheet is confirmed;
+      // Ready then needs a fresh sheet (track_sheet).
+      if (!in.sheet_clamped || in.command == Command::kReset || in.command == Command::kSheetLoaded)
+        enter(State::kIdle, now_s);
       break;
     case State::kAborted:
     case State::kFault:
@@ -419,6 +435,14 @@ const Outputs& ControlCore::tick(const Inputs& in, double now_s) {
   if (!is_cycle_state(out_.state)) heartbeat_seen_s_ = now_s;
 
   if (in.command == Command::kAbort && is_cycle_state(out_.state)) enter(State::kAborted, now_s);
+  track_sheet(in);
+  // Every start request is counted and answered in last_recipe_check, also when refused
+  // (the host reads why); Ready checks the recipe below, everything else refuses here.
+  if (in.command == Command::kStart) {
+    ++out_.start_request_count;
+    if (out_.state != State::kReady)
+      out_.last_recipe_check = sheet_formed_ && in.sheet_clamped ? RecipeCheck::kSheetFormed : RecipeCheck::kNotReady;
+  }
   check_interlocks(in, now_s);
   if (in.command == Command::kReset) {
     if (out_.state == State::kFault) {

@@ -8,6 +8,7 @@
 #include <unistd.h>
 
 #include <cerrno>
+#include <chrono>
 #include <cmath>
 #include <cstring>
 #include <vector>
@@ -22,6 +23,12 @@ namespace tf::fw {
 namespace {
 
 using hal::RegisterTable;
+
+constexpr std::int64_t kSilentRankNs = 3'600'000'000'000;
+
+std::int64_t now_ns() {
+  return std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::steady_clock::now().time_since_epoch()).count();
+}
 
 std::uint16_t be16(const std::uint8_t* p) { return static_cast<std::uint16_t>((p[0] << 8) | p[1]); }
 
@@ -74,19 +81,22 @@ bool handle_modbus_request(void* vctx, const std::uint8_t* req, int len, HostMai
       if (reg->value == hal::ControllerValue::kCommand) {
         const auto cmd = static_cast<Command>(raw);
         if (cmd == Command::kStart) {
-          // Start only from Ready with a recipe that passes the limit check.
+          // Start only from Ready with a recipe that passes the limit check. A refused start
+          // still goes to the core, which counts it (start_request_count) and records why
+          // (last_recipe_check), so the host can tell the operator; it cannot start there
+          // because the core checks the same conditions again.
           if (mailbox.latest().out.state != State::kReady ||
-              check_recipe(mailbox.staged_recipe(), cfg) != RecipeCheck::kOk)
+              check_recipe(mailbox.staged_recipe(), cfg) != RecipeCheck::kOk) {
+            mailbox.post_command(cmd);
             return reply_exception(ctx, req, MODBUS_EXCEPTION_ILLEGAL_DATA_VALUE, stats);
+          }
         }
         if (cmd != Command::kNone && !mailbox.post_command(cmd))
           return reply_exception(ctx, req, MODBUS_EXCEPTION_SLAVE_OR_SERVER_BUSY, stats);
       } else if (reg->value == hal::ControllerValue::kHeartbeat) {
         mailbox.heartbeat(raw);
       } else {
-        Recipe r = mailbox.staged_recipe();
-        apply_recipe_write(*reg, raw, r);
-        mailbox.stage_recipe(r);
+        mailbox.edit_recipe([&](Recipe& r) { apply_recipe_write(*reg, raw, r); });
       }
       break;
     }
@@ -104,16 +114,18 @@ bool handle_modbus_request(void* vctx, const std::uint8_t* req, int len, HostMai
         if (!holding_write_allowed(*reg, be16(pdu + 5 + 2 * i)))
           return reply_exception(ctx, req, MODBUS_EXCEPTION_ILLEGAL_DATA_VALUE, stats);
       }
-      Recipe r = mailbox.staged_recipe();
-      for (int i = 0; i < count; ++i) {
-        const auto* reg = hal::find_controller_register(RegisterTable::kHoldingRegister, static_cast<std::uint16_t>(addr + i));
-        const std::uint16_t raw = be16(pdu + 5 + 2 * i);
-        if (reg->value == hal::ControllerValue::kHeartbeat)
-          mailbox.heartbeat(raw);
-        else
-          apply_recipe_write(*reg, raw, r);
-      }
-      mailbox.stage_recipe(r);
+      // The whole block is committed under one lock: the tick never sees half of it, and a
+      // concurrent write from another client is not lost.
+      mailbox.edit_recipe([&](Recipe& r) {
+        for (int i = 0; i < count; ++i) {
+          const auto* reg = hal::find_controller_register(RegisterTable::kHoldingRegister, static_cast<std::uint16_t>(addr + i));
+          const std::uint16_t raw = be16(pdu + 5 + 2 * i);
+          if (reg->value == hal::ControllerValue::kHeartbeat)
+            mailbox.heartbeat(raw);
+          else
+            apply_recipe_write(*reg, raw, r);
+        }
+      });
       break;
     }
     default:
@@ -223,13 +235,27 @@ void ControllerModbusServer::accept_loop() {
         ++it;
       }
     }
-    if (static_cast<int>(clients_.size()) >= options_.max_clients) {
-      ::close(fd);
-      continue;
+    // Full: close the least recently active connection, so that leaked or idle sockets can
+    // never lock a live host out (the host polls every cycle, so it is never the oldest).
+    int live = 0;
+    Client* oldest = nullptr;
+    for (auto& c : clients_) {
+      if (c.evicted.load() || c.fd < 0) continue;
+      ++live;
+      if (!oldest || c.last_active_ns.load() < oldest->last_active_ns.load()) oldest = &c;
+    }
+    if (live >= options_.max_clients && oldest) {
+      oldest->evicted.store(true);
+      ::shutdown(oldest->fd, SHUT_RDWR);  // its thread sees the hang-up and closes it
+      stats_.evicted.fetch_add(1);
     }
     stats_.clients.fetch_add(1);
     Client& c = clients_.emplace_back();
     c.fd = fd;
+    // A connection that has not sent a request yet ranks an hour behind its accept time:
+    // a burst of leaked sockets (accepted after the host's last poll) goes before a host
+    // that has spoken, and among silent ones the oldest goes first.
+    c.last_active_ns.store(now_ns() - kSilentRankNs);
     c.thread = std::thread([this, &c] { client_loop(&c); });
   }
 }
@@ -250,8 +276,9 @@ void ControllerModbusServer::client_loop(Client* client) {
         if (idle_s >= options_.idle_timeout_s) break;
         continue;
       }
-      if (pr < 0 || (p.revents & (POLLERR | POLLHUP | POLLNVAL))) break;
+      if (pr < 0 || (p.revents & (POLLERR | POLLHUP | POLLNVAL)) || client->evicted.load()) break;
       idle_s = 0.0;
+      client->last_active_ns.store(now_ns());
       const int rc = modbus_receive(ctx, buf.data());
       if (rc < 0) {
         // A bad header, a partial frame past the byte timeout, or a closed connection: the

@@ -19,6 +19,8 @@
 
 #include <nlohmann/json.hpp>
 
+#include "tf/hal/controller_register_map.hpp"
+
 namespace {
 
 const std::string kFw = std::string(TF_BINARY_DIR) + "/bin/thermoform-fw";
@@ -93,7 +95,7 @@ TEST(ExternalClient, MbpollReadsStateAndRunsACycle) {
     if (state != 1) std::this_thread::sleep_for(std::chrono::milliseconds(100));
   }
   ASSERT_EQ(state, 1) << run("cat " + log);
-  EXPECT_EQ(mb.read("protocol_version"), 1);
+  EXPECT_EQ(mb.read("protocol_version"), tf::hal::kControllerProtocolVersion);
   EXPECT_EQ(mb.read("zone_count"), 4);
   EXPECT_EQ(mb.read("sheet_temperature_c"), 250);  // 25.0 °C, 0.1 °C counts
   // Recipe through the holding registers: end the heat on time (3.0 s), target 140.0 °C,

@@ -12,6 +12,8 @@
 #include <cerrno>
 #include <chrono>
 #include <random>
+#include <atomic>
+#include <vector>
 #include <thread>
 
 #include <modbus/modbus.h>
@@ -321,4 +323,71 @@ TEST(ModbusServer, RandomWellFramedRequestsAreAllAnsweredAndNeverChangeOutputs) 
   EXPECT_TRUE(outputs_are_safe(after));
   std::lock_guard lock(c.machine.m);
   EXPECT_FALSE(c.machine.ever_unsafe);
+}
+
+// Two clients writing different recipe fields at once: each sees its own write land every
+// time (a copy-edit-store per write lost the other client's concurrent update).
+TEST(ModbusServer, ConcurrentRecipeWritesAreNeverLost) {
+  Controller c;
+  std::atomic<int> lost{0};
+  auto writer = [&](const char* name, std::uint16_t base) {
+    Client cl(c.server->port());
+    for (std::uint16_t i = 0; i < 600; ++i) {
+      const auto v = static_cast<std::uint16_t>(base + (i % 200));
+      if (cl.write(name, v) != 0) ++lost;
+      if (cl.read_holding(name) != v) ++lost;
+    }
+  };
+  std::thread a(writer, "recipe_sheet_target_c", 1000);  // 100.0 .. 119.9 °C
+  std::thread b(writer, "recipe_soak_s", 100);           // 10.0 .. 29.9 s
+  a.join();
+  b.join();
+  EXPECT_EQ(lost.load(), 0);
+  EXPECT_NEAR(c.mb.staged_recipe().sheet_target_c, 119.9, 1e-9);
+  EXPECT_NEAR(c.mb.staged_recipe().soak_s, 29.9, 1e-9);
+}
+
+TEST(ModbusServer, ARefusedStartLeavesItsReasonForTheHost) {
+  Controller c;
+  Client cl(c.server->port());
+  ASSERT_TRUE(c.wait_state(State::kIdle));
+  const std::uint16_t before = cl.read_input("start_request_count");
+  EXPECT_EQ(cl.write("command", 1), EMBXILVAL);  // Idle: no sheet
+  std::uint16_t after = before;
+  for (int i = 0; i < 100 && after == before; ++i) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    after = cl.read_input("start_request_count");
+  }
+  EXPECT_EQ(after, before + 1);
+  EXPECT_EQ(cl.read_input("last_recipe_check"), static_cast<int>(RecipeCheck::kNotReady));
+  {
+    std::lock_guard lock(c.machine.m);
+    c.machine.clamped = true;
+  }
+  ASSERT_TRUE(c.wait_state(State::kReady));
+  EXPECT_EQ(cl.write("recipe_material", 3), 0);           // PETG, cap 160 °C
+  EXPECT_EQ(cl.write("recipe_sheet_target_c", 1700), 0);  // 170 °C
+  EXPECT_EQ(cl.write("command", 1), EMBXILVAL);
+  for (int i = 0; i < 100 && cl.read_input("start_request_count") != before + 2; ++i)
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  EXPECT_EQ(cl.read_input("last_recipe_check"), static_cast<int>(RecipeCheck::kAboveMaterialLimit));
+  EXPECT_EQ(c.state(), State::kReady);
+}
+
+// When every slot is taken, a new connection closes the least recently active one: idle
+// leaked sockets go, a client that keeps talking stays.
+TEST(ModbusServer, WhenFullTheLeastRecentlyActiveConnectionIsClosed) {
+  Controller c;
+  Client host(c.server->port());
+  std::vector<int> leaked;
+  for (int i = 0; i < 20; ++i) {
+    leaked.push_back(raw_connect(c.server->port()));
+    ASSERT_GE(leaked.back(), 0);
+    EXPECT_EQ(host.read_input("protocol_version"), hal::kControllerProtocolVersion) << "after leak " << i;
+  }
+  Client late(c.server->port());  // a host that connects after the leak still gets in
+  EXPECT_EQ(late.read_input("protocol_version"), hal::kControllerProtocolVersion);
+  EXPECT_EQ(host.read_input("protocol_version"), hal::kControllerProtocolVersion);
+  EXPECT_GE(c.server->stats().evicted.load(), 20u - 8u + 1u);
+  for (int fd : leaked) ::close(fd);
 }

@@ -1,9 +1,12 @@
 // Every state transition of the form cycle, driven through the core's inputs.
 #include <gtest/gtest.h>
 
+#include "tf/hal/controller_register_map.hpp"
+
 #include "fw_rig.hpp"
 
 using namespace tf::fw;
+namespace hal = tf::hal;
 using tf::fw::testing::Rig;
 
 TEST(StateMachine, IdleToReadyNeedsClampGuardAndPlatformDown) {
@@ -159,14 +162,73 @@ TEST(StateMachine, HeatEndsOnTime) {
   EXPECT_NEAR(r.t - kTickPeriodS - t0, 3.0, 1.5 * kTickPeriodS);
 }
 
-TEST(StateMachine, DoneReturnsToIdleOnReset) {
+TEST(StateMachine, AFormedSheetIsNeverFormedAgain) {
   Rig r;
   ASSERT_TRUE(r.drive_to(State::kDone));
+  EXPECT_EQ(r.core.outputs().sheet_status, hal::kSheetFormed);
   EXPECT_EQ(r.command(Command::kReset).state, State::kIdle);
-  // Sheet still clamped, guard closed, platform down: Ready again, but no restart.
-  EXPECT_EQ(r.tick().state, State::kReady);
+  // The formed sheet is still clamped, guard closed, platform down: not Ready, and a start
+  // is refused with the reason.
   r.run_for(1.0);
+  EXPECT_EQ(r.state(), State::kIdle);
+  const auto starts = r.core.outputs().start_request_count;
+  EXPECT_EQ(r.command(Command::kStart).state, State::kIdle);
+  EXPECT_EQ(r.core.outputs().last_recipe_check, RecipeCheck::kSheetFormed);
+  EXPECT_EQ(r.core.outputs().start_request_count, starts + 1);
+  // Clamp opened and closed on a fresh sheet: Ready again.
+  r.in.sheet_clamped = false;
+  r.tick();
+  EXPECT_EQ(r.core.outputs().sheet_status, hal::kSheetNone);
+  r.in.sheet_clamped = true;
+  EXPECT_EQ(r.tick().state, State::kReady);
+  EXPECT_EQ(r.core.outputs().sheet_status, hal::kSheetFresh);
+  r.run_for(1.0);
+  EXPECT_EQ(r.state(), State::kReady);  // and no restart by itself
+}
+
+TEST(StateMachine, SheetLoadedCommandConfirmsAFreshSheetAfterDone) {
+  Rig r;
+  ASSERT_TRUE(r.drive_to(State::kDone));
+  EXPECT_EQ(r.command(Command::kSheetLoaded).state, State::kIdle);
+  EXPECT_EQ(r.tick().state, State::kReady);
+  EXPECT_EQ(r.command(Command::kStart).state, State::kHeat);
+}
+
+TEST(StateMachine, AnAbortAfterTheRaiseAlsoNeedsAFreshSheet) {
+  Rig r;
+  ASSERT_TRUE(r.drive_to(State::kVacuum));
+  r.command(Command::kAbort);
+  EXPECT_EQ(r.command(Command::kReset).state, State::kIdle);
+  r.in.platform_top_limit = false;
+  r.in.platform_bottom_limit = true;
+  r.run_for(0.5);
+  EXPECT_EQ(r.state(), State::kIdle);
+  EXPECT_EQ(r.core.outputs().sheet_status, hal::kSheetFormed);
+  // An abort during the heat leaves the sheet unformed: Ready again after reset.
+  Rig h;
+  ASSERT_TRUE(h.drive_to(State::kHeat));
+  h.command(Command::kAbort);
+  h.command(Command::kReset);
+  EXPECT_EQ(h.tick().state, State::kReady);
+}
+
+TEST(StateMachine, EveryRefusedStartIsCountedWithItsReason) {
+  Rig r;
+  r.tick();
+  EXPECT_EQ(r.command(Command::kStart).last_recipe_check, RecipeCheck::kNotReady);  // Idle: no sheet
+  EXPECT_EQ(r.core.outputs().start_request_count, 1);
+  r.in.sheet_clamped = true;
+  r.tick();
+  r.in.recipe.material = Material::kPetg;  // cap 160 °C, target 160: ok; 170: refused
+  r.in.recipe.sheet_target_c = 170;
+  EXPECT_EQ(r.command(Command::kStart).last_recipe_check, RecipeCheck::kAboveMaterialLimit);
+  EXPECT_EQ(r.core.outputs().start_request_count, 2);
   EXPECT_EQ(r.state(), State::kReady);
+  r.in.recipe.sheet_target_c = 150;
+  EXPECT_EQ(r.command(Command::kStart).state, State::kHeat);
+  EXPECT_EQ(r.command(Command::kStart).last_recipe_check, RecipeCheck::kNotReady);  // already running
+  EXPECT_EQ(r.core.outputs().start_request_count, 4);
+  EXPECT_EQ(r.state(), State::kHeat);
 }
 
 TEST(StateMachine, AbortFromEveryCycleStateIsSafeAndNeedsReset) {

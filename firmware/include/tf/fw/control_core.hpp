@@ -132,6 +132,7 @@ class ControlCore {
     double off_min_c = 1e9;       // ssr short: min temperature since all-off settle
   };
   void enter(State s, double now_s);
+  void track_sheet(const Inputs& in);
   void latch(FaultCause cause, int zone, double now_s);
   // A fault condition present in the inputs right now (e-stop, limits, sensors, status
   // bits, over-temperature); kNone if none. Used both to latch and to refuse a reset.
@@ -166,6 +167,7 @@ class ControlCore {
   // All heater outputs off since (for the inferred SSR short).
   double all_off_since_s_ = 0.0;
   std::array<ZoneWatch, kMaxZones> zw_{};
+  bool sheet_formed_ = false;  // this clamped sheet has been formed (raise reached)
   // Phase bookkeeping.
   bool vacuum_reached_ = false;
   double vacuum_reached_s_ = 0.0;

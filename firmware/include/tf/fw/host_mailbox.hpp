@@ -27,6 +27,13 @@ class HostMailbox {
   std::uint32_t heartbeat_value() const { return heartbeat_.load(std::memory_order_relaxed); }
   Recipe staged_recipe() const;
   void stage_recipe(const Recipe& r);
+  // Read-modify-write of the staged recipe under one lock: two clients writing different
+  // fields at once both land (a copy-edit-store would lose one of them).
+  template <class Edit>
+  void edit_recipe(Edit&& edit) {
+    std::lock_guard lock(host_m_);
+    edit(recipe_);
+  }
   StatusSnapshot latest() const;
   // --- tick side (never blocks) ---
   // Copies the staged recipe, the heartbeat and at most one pending command into `in`.

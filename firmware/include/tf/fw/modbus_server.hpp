@@ -1,6 +1,7 @@
 #pragma once
 // The Modbus server the controller serves to the host (libmodbus), in its own threads:
-// TCP (one thread per client, at most max_clients) or RTU (one thread on the serial line).
+// TCP (one thread per client, at most max_clients; when full, a new connection closes the
+// least recently active one) or RTU (one thread on the serial line).
 // Every request is checked against the controller register table before libmodbus answers:
 // writes outside the table, to read-only registers or out of range get an exception and
 // change nothing; an FC 16 write is applied only if all of it is valid; start is refused
@@ -34,6 +35,7 @@ struct ModbusServerStats {
   std::atomic<std::uint64_t> exceptions{0};
   std::atomic<std::uint64_t> dropped_frames{0};  // receive errors (bad/partial frames)
   std::atomic<std::uint64_t> clients{0};          // accepted so far
+  std::atomic<std::uint64_t> evicted{0};          // closed to make room (least recently active)
 };
 
 class ControllerModbusServer {
@@ -55,6 +57,8 @@ class ControllerModbusServer {
     std::thread thread;
     int fd = -1;
     std::atomic<bool> done{false};
+    std::atomic<bool> evicted{false};
+    std::atomic<std::int64_t> last_active_ns{0};  // steady clock, last request received
   };
   void accept_loop();
   void client_loop(Client* client);
