@@ -121,58 +121,57 @@ Result<TemperatureStatus> TemperatureController::read_status() {
 }
 
 Result<TemperatureReading> TemperatureController::read_all() {
-  // One block read when the rows sit together in one register table (E5CC 2000h–2004h,
-  // TK 03E8h–03EFh): one bus transaction per poll instead of five.
+  // Block reads over runs of adjacent rows only (E5CC 2000h–2004h in one read; TK 03E8h–03E9h,
+  // 03EBh–03ECh, 03EEh–03EFh in three): a device answers a read that covers an address it
+  // does not serve with exception 02, so a block never spans a gap between rows.
   std::vector<const RegisterSpec*> rows = {&profile_.pv, &profile_.status, &profile_.sp_read, &profile_.mv_heating};
   if (profile_.heater_current.present) rows.push_back(&profile_.heater_current);
   if (profile_.decimal_point.present) rows.push_back(&profile_.decimal_point);
-  const RegisterTable table = rows.front()->table;
-  bool same_table = table == RegisterTable::kHoldingRegister || table == RegisterTable::kInputRegister;
-  std::uint16_t lo = 0xFFFF, hi = 0;
-  for (const auto* r : rows) {
-    same_table = same_table && r->table == table;
-    lo = std::min(lo, r->address);
-    hi = std::max(hi, r->address);
+  std::sort(rows.begin(), rows.end(), [](const RegisterSpec* a, const RegisterSpec* b) {
+    return a->table != b->table ? a->table < b->table : a->address < b->address;
+  });
+  std::vector<std::pair<const RegisterSpec*, std::uint16_t>> raw;  // row, value
+  const std::string w = std::string(profile_.display_name) + " " + name_ + " status block";
+  for (std::size_t i = 0; i < rows.size();) {
+    std::size_t j = i + 1;
+    const bool blockable = rows[i]->table == RegisterTable::kHoldingRegister || rows[i]->table == RegisterTable::kInputRegister;
+    while (blockable && j < rows.size() && rows[j]->table == rows[i]->table &&
+           rows[j]->address == rows[j - 1]->address + 1u && j - i < 125)
+      ++j;
+    if (j - i == 1) {
+      auto r = read_raw(*rows[i]);
+      if (!r) return r.error();
+      raw.emplace_back(rows[i], *r);
+    } else {
+      std::vector<std::uint16_t> block(j - i);
+      auto r = rows[i]->table == RegisterTable::kHoldingRegister
+                   ? bus_->read_holding_registers(unit_id_, rows[i]->address, block, w)
+                   : bus_->read_input_registers(unit_id_, rows[i]->address, block, w);
+      if (!r) return r.error();
+      for (std::size_t k = i; k < j; ++k) raw.emplace_back(rows[k], block[k - i]);
+    }
+    i = j;
+  }
+  auto at = [&](const RegisterSpec& s) {
+    for (const auto& [row, v] : raw)
+      if (row == &s) return v;
+    return std::uint16_t{0};
+  };
+  if (profile_.decimal_point.present) {
+    const auto dp = at(profile_.decimal_point);
+    if (dp > 3) {
+      return make_error(HalError::Code::kBadResponse,
+                        what(profile_.decimal_point) + ": decimal point " + std::to_string(dp) + " is outside 0…3");
+    }
+    decimals_ = dp;
   }
   TemperatureReading out;
-  if (same_table && hi - lo < 125) {
-    std::vector<std::uint16_t> block(hi - lo + 1u);
-    const std::string w = std::string(profile_.display_name) + " " + name_ + " status block";
-    auto r = table == RegisterTable::kHoldingRegister ? bus_->read_holding_registers(unit_id_, lo, block, w)
-                                                      : bus_->read_input_registers(unit_id_, lo, block, w);
-    if (!r) return r.error();
-    auto at = [&](const RegisterSpec& s) { return block[s.address - lo]; };
-    if (profile_.decimal_point.present) {
-      const auto dp = at(profile_.decimal_point);
-      if (dp > 3) {
-        return make_error(HalError::Code::kBadResponse,
-                          what(profile_.decimal_point) + ": decimal point " + std::to_string(dp) + " is outside 0…3");
-      }
-      decimals_ = dp;
-    }
-    const double ts = temperature_scale();
-    out.pv_c = decode(profile_.pv, at(profile_.pv)) * ts;
-    out.setpoint_c = decode(profile_.sp_read, at(profile_.sp_read)) * ts;
-    out.mv_percent = decode(profile_.mv_heating, at(profile_.mv_heating));
-    out.heater_current_a = profile_.heater_current.present ? decode(profile_.heater_current, at(profile_.heater_current)) : 0.0;
-    out.status = decode_temperature_status(profile_.bits, at(profile_.status));
-    return out;
-  }
-  auto pv = read_pv_c();
-  if (!pv) return pv.error();
-  auto sp = read_setpoint_c();
-  if (!sp) return sp.error();
-  auto mv = read_mv_percent();
-  if (!mv) return mv.error();
-  auto ct = read_heater_current_a();
-  if (!ct) return ct.error();
-  auto st = read_status();
-  if (!st) return st.error();
-  out.pv_c = *pv;
-  out.setpoint_c = *sp;
-  out.mv_percent = *mv;
-  out.heater_current_a = *ct;
-  out.status = *st;
+  const double ts = temperature_scale();
+  out.pv_c = decode(profile_.pv, at(profile_.pv)) * ts;
+  out.setpoint_c = decode(profile_.sp_read, at(profile_.sp_read)) * ts;
+  out.mv_percent = decode(profile_.mv_heating, at(profile_.mv_heating));
+  out.heater_current_a = profile_.heater_current.present ? decode(profile_.heater_current, at(profile_.heater_current)) : 0.0;
+  out.status = decode_temperature_status(profile_.bits, at(profile_.status));
   return out;
 }
 

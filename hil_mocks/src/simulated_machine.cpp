@@ -1,6 +1,7 @@
 // Plant + mock devices + lines, and the machine config that describes them.
 #include "tf/hil/simulated_machine.hpp"
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 
@@ -185,7 +186,15 @@ json SimulatedMachine::machine_config_json() const {
             {"up_direction", "forward"}}},
           {"vacuum_sensor", vacuum},
           {"sheet_temperature_sensor", analog(hal::example_ir_sensor_spec(), SimulatedUnitIds::kSheetTemperatureSensor)}};
-  return json{{"io", io}};
+  // The firmware section that fits this machine: 3/4 of the installed heater power at once
+  // (so zones stagger), its platform's travel, speed and acceleration. A controller run with
+  // --config on this file gets the machine it drives.
+  const PlantParams& pp = options_.plant;
+  json firmware{{"heater_peak_power_w", std::max(pp.element_power_w, 0.75 * pp.zones * pp.element_power_w)},
+                {"platform_travel_mm", pp.platform_travel_m * 1e3},
+                {"platform_max_speed_mm_s", pp.platform_max_speed_m_s * 1e3},
+                {"platform_accel_mm_s2", pp.platform_max_accel_m_s2 * 1e3}};
+  return json{{"io", io}, {"firmware", firmware}};
 }
 
 PlantState SimulatedMachine::state() const {

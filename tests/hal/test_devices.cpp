@@ -142,6 +142,14 @@ TEST(AutonicsTk, DecimalPointScalesPvAndSvAndRunStopIsCoilZero) {
   srv->set_input(0x03EC, 455);   // MV 45.5 %
   srv->set_input(0x03EE, (1u << 3) | (1u << 9));  // OUT1 on, AL1
   srv->set_input(0x03EF, 87);    // 8.7 A
+  // The TK serves only its documented input registers: a read covering 03EAh or 03EDh is
+  // answered with exception 02, as the device does.
+  srv->set_filter([](const Req& q) {
+    if (q.function != 4) return 0;
+    for (int a = q.address; a < q.address + q.value; ++a)
+      if (a == 0x03EA || a == 0x03ED || a < 0x03E8 || a > 0x03EF) return 2;
+    return 0;
+  });
   ModbusTcpClient bus({"127.0.0.1", srv->port()}, fast());
   TemperatureController tc(bus, 3, autonics_tk_profile(), "zone2");
   auto all = tc.read_all();
