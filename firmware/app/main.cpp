@@ -1,6 +1,7 @@
 // thermoform-fw: the thermoformer controller. Reads the machine config (io + firmware
 // sections), ticks the control core at 100 Hz, polls the field devices and serves the host
-// over Modbus TCP or RTU. --hil runs it against the simulated machine in the same process.
+// over Modbus TCP or RTU. It links no simulated machine: thermoform-sim (hil_mocks/sim_app)
+// runs the same controller against the simulated machine in one process.
 #include <csignal>
 #include <fstream>
 #include <iostream>
@@ -9,9 +10,9 @@
 #include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
 
-#include "fw_app.hpp"
 #include "tf/fw/controller_runtime.hpp"
 #include "tf/fw/machine_io_hal.hpp"
+#include "tf/fw/modbus_server.hpp"
 #include "tf/fw/recipe_json.hpp"
 #include "tf/fw/register_codec.hpp"
 #include "tf/hal/controller_register_map.hpp"
@@ -20,36 +21,19 @@
 
 namespace tf::fw::app {
 
-volatile bool g_stop = false;
-
-std::unique_ptr<ControllerModbusServer> start_server(const Options& o, HostMailbox& mb, const FirmwareConfig& cfg) {
-  if (!o.modbus_tcp.empty()) {
-    const auto colon = o.modbus_tcp.rfind(':');
-    int port = -1;
-    if (colon != std::string::npos) {
-      try {
-        port = std::stoi(o.modbus_tcp.substr(colon + 1));
-      } catch (...) {
-        port = -1;
-      }
-    }
-    if (colon == std::string::npos || port < 0 || port > 65535)
-      throw FwError("--modbus-tcp " + o.modbus_tcp + ": expected HOST:PORT, e.g. 127.0.0.1:1502");
-    auto s = ControllerModbusServer::start_tcp(mb, cfg, o.modbus_tcp.substr(0, colon), port, o.server);
-    std::cerr << "thermoform-fw: serving Modbus TCP on " << o.modbus_tcp.substr(0, colon) << ":" << s->port() << "\n";
-    return s;
-  }
-  if (!o.modbus_rtu.empty()) {
-    auto s = ControllerModbusServer::start_rtu(mb, cfg, o.modbus_rtu, o.server);
-    std::cerr << "thermoform-fw: serving Modbus RTU on " << o.modbus_rtu << " as unit " << o.server.unit_id << "\n";
-    return s;
-  }
-  return nullptr;
-}
+struct Options {
+  std::string config_file;
+  std::string modbus_tcp;  // HOST:PORT
+  std::string modbus_rtu;  // device
+  ModbusServerOptions server;
+  std::string recipe_file;
+  double duration_s = 0.0;  // 0: until SIGINT/SIGTERM
+};
 
 namespace {
 
-void on_signal(int) { g_stop = true; }
+volatile std::sig_atomic_t g_stop = 0;
+void on_signal(int) { g_stop = 1; }
 
 nlohmann::json read_json_file(const std::string& path) {
   std::ifstream f(path);
@@ -73,7 +57,7 @@ int run_machine(const Options& o, const nlohmann::json& file) {
   HalMachineIo mio(*io, cfg, clock);
   HostMailbox mb(recipe);
   ControllerRuntime rt(cfg, mio, mb, clock);
-  auto server = start_server(o, mb, cfg);
+  auto server = start_host_server(mb, cfg, o.modbus_tcp, o.modbus_rtu, o.server, "thermoform-fw");
   mio.poll();  // first values before the first tick
   mio.start_polling();
   rt.start();
@@ -113,10 +97,6 @@ int main(int argc, char** argv) {
   cli.add_option("--idle-timeout-s", o.server.idle_timeout_s, "Close a Modbus TCP connection silent this long")
       ->capture_default_str()->check(CLI::Range(0.5, 86400.0));
   cli.add_option("--unit-id", o.server.unit_id, "RTU unit id of the controller")->capture_default_str()->check(CLI::Range(1, 247));
-  cli.add_flag("--hil", o.hil, "Run against the simulated machine in this process (field devices over loopback Modbus)");
-  cli.add_option("--hil-speed", o.hil_speed, "--hil: simulated seconds per wall second")->capture_default_str()->check(CLI::Range(0.1, 50.0));
-  cli.add_flag("--hil-no-sheet", o.hil_no_sheet, "--hil: start without a clamped sheet");
-  cli.add_flag("--demo-cycle", o.demo_cycle, "With --hil: run one complete cycle as fast as possible, print its phases, exit 0 if Done");
   cli.add_option("--recipe", o.recipe_file, "Recipe JSON staged at start (fields: docs/firmware.md)");
   cli.add_option("--duration-s", o.duration_s, "Exit after this many seconds (0: run until SIGINT/SIGTERM)");
   cli.add_flag("--print-register-map", print_map, "Print the host register map as JSON and exit");
@@ -140,7 +120,6 @@ int main(int argc, char** argv) {
       std::cout << tf::hal::serial_ports_to_json(*ports).dump(2) << "\n";
       return 0;
     }
-    if (!o.modbus_tcp.empty() && !o.modbus_rtu.empty()) throw FwError("give --modbus-tcp or --modbus-rtu, not both");
     std::signal(SIGINT, on_signal);
     std::signal(SIGTERM, on_signal);
     nlohmann::json file = nlohmann::json::object();
@@ -153,9 +132,8 @@ int main(int argc, char** argv) {
         throw FwError(o.config_file + ": not valid JSON: " + e.what());
       }
     }
-    if (o.demo_cycle && !o.hil) throw FwError("--demo-cycle needs --hil (it runs the simulated machine)");
-    if (o.hil) return o.demo_cycle ? run_demo_cycle(o, file) : run_hil(o, file);
-    if (o.config_file.empty()) throw FwError("give --config FILE (a machine config) or --hil; see --help");
+    if (o.config_file.empty())
+      throw FwError("give --config FILE (a machine config; thermoform-sim runs the simulated machine); see --help");
     return run_machine(o, file);
   } catch (const std::exception& e) {
     std::cerr << "thermoform-fw: " << e.what() << "\n";

@@ -145,7 +145,7 @@ HalMachineIo::HalMachineIo(const hal::IoConfig& io, const FirmwareConfig& cfg, c
         in.modbus = true;
         break;
       case hal::LineConfig::Kind::kSimulated:
-        if (!simulated || !simulated->input) throw FwError(what + ": a \"simulated\" line needs --hil");
+        if (!simulated || !simulated->input) throw FwError(what + ": a \"simulated\" line needs thermoform-sim (the simulated machine)");
         in.line = simulated->input(s);
         break;
     }
@@ -165,7 +165,7 @@ HalMachineIo::HalMachineIo(const hal::IoConfig& io, const FirmwareConfig& cfg, c
         out.modbus = true;
         break;
       case hal::LineConfig::Kind::kSimulated:
-        if (!simulated) throw FwError(what + ": a \"simulated\" line needs --hil");
+        if (!simulated) throw FwError(what + ": a \"simulated\" line needs thermoform-sim (the simulated machine)");
         out.line = sim();
         break;
     }

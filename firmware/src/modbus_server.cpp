@@ -10,6 +10,7 @@
 #include <cerrno>
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <cstring>
 #include <vector>
 
@@ -144,6 +145,34 @@ bool handle_modbus_request(void* vctx, const std::uint8_t* req, int len, HostMai
   modbus_mapping_free(map);
   if (rc < 0) stats.dropped_frames.fetch_add(1, std::memory_order_relaxed);
   return true;
+}
+
+std::unique_ptr<ControllerModbusServer> start_host_server(HostMailbox& mb, const FirmwareConfig& cfg, const std::string& tcp,
+                                                          const std::string& rtu, const ModbusServerOptions& options,
+                                                          const std::string& program) {
+  if (!tcp.empty() && !rtu.empty()) throw FwError("give --modbus-tcp or --modbus-rtu, not both");
+  if (!tcp.empty()) {
+    const auto colon = tcp.rfind(':');
+    int port = -1;
+    if (colon != std::string::npos) {
+      try {
+        port = std::stoi(tcp.substr(colon + 1));
+      } catch (...) {
+        port = -1;
+      }
+    }
+    if (colon == std::string::npos || port < 0 || port > 65535)
+      throw FwError("--modbus-tcp " + tcp + ": expected HOST:PORT, e.g. 127.0.0.1:1502");
+    auto s = ControllerModbusServer::start_tcp(mb, cfg, tcp.substr(0, colon), port, options);
+    std::fprintf(stderr, "%s: serving Modbus TCP on %s:%d\n", program.c_str(), tcp.substr(0, colon).c_str(), s->port());
+    return s;
+  }
+  if (!rtu.empty()) {
+    auto s = ControllerModbusServer::start_rtu(mb, cfg, rtu, options);
+    std::fprintf(stderr, "%s: serving Modbus RTU on %s as unit %d\n", program.c_str(), rtu.c_str(), options.unit_id);
+    return s;
+  }
+  return nullptr;
 }
 
 ControllerModbusServer::ControllerModbusServer(HostMailbox& mailbox, const FirmwareConfig& cfg, ModbusServerOptions options)

@@ -1,5 +1,5 @@
 // An outside Modbus client (mbpoll, Debian's package) drives a running
-// `thermoform-fw --hil --modbus-tcp 127.0.0.1:PORT` through the documented registers: it
+// `thermoform-sim --modbus-tcp 127.0.0.1:PORT` through the documented registers: it
 // reads the state, stages a recipe, is refused an out-of-range write, starts a cycle, keeps
 // the heartbeat and sees the cycle complete. Addresses come from --print-register-map.
 #include <gtest/gtest.h>
@@ -24,6 +24,7 @@
 namespace {
 
 const std::string kFw = std::string(TF_BINARY_DIR) + "/bin/thermoform-fw";
+const std::string kSim = std::string(TF_BINARY_DIR) + "/bin/thermoform-sim";
 
 std::string run(const std::string& cmd, int* rc = nullptr) {
   std::string out;
@@ -72,8 +73,20 @@ struct Mbpoll {
 
 }  // namespace
 
-TEST(ExternalClient, MbpollReadsStateAndRunsACycle) {
+// The board's program carries no simulated machine: no tf::hil symbol is linked in.
+TEST(ExternalClient, ThermoformFwLinksNoSimulatedMachine) {
   ASSERT_TRUE(std::filesystem::exists(kFw)) << kFw;
+  int rc = -1;
+  const std::string syms = run("nm -C " + kFw, &rc);
+  ASSERT_EQ(rc, 0) << syms.substr(0, 400);
+  EXPECT_NE(syms.find("tf::fw::ControlCore::tick"), std::string::npos);  // the check can see symbols
+  EXPECT_EQ(syms.find("tf::hil::"), std::string::npos);
+  EXPECT_NE(run(kFw + " --help").find("--config"), std::string::npos);
+  EXPECT_EQ(run(kFw + " --help").find("--hil"), std::string::npos);
+}
+
+TEST(ExternalClient, MbpollReadsStateAndRunsACycle) {
+  ASSERT_TRUE(std::filesystem::exists(kSim)) << kSim;
   ASSERT_EQ(::system("command -v mbpoll >/dev/null"), 0) << "mbpoll (Debian package mbpoll) is not installed";
   Mbpoll mb{free_port(), {}};
   for (const auto& r : nlohmann::json::parse(run(kFw + " --print-register-map")))
@@ -84,7 +97,7 @@ TEST(ExternalClient, MbpollReadsStateAndRunsACycle) {
   if (pid == 0) {
     std::freopen(log.c_str(), "w", stderr);
     const std::string where = "127.0.0.1:" + std::to_string(mb.port);
-    ::execl(kFw.c_str(), kFw.c_str(), "--hil", "--hil-speed", "5", "--modbus-tcp", where.c_str(), "--duration-s", "90",
+    ::execl(kSim.c_str(), kSim.c_str(), "--speed", "5", "--modbus-tcp", where.c_str(), "--duration-s", "90",
             static_cast<char*>(nullptr));
     std::_Exit(127);
   }

@@ -34,7 +34,7 @@ TEST(MachineIo, ConfigErrorsNameTheItem) {
     FirmwareConfig cfg = parse_firmware_config(nlohmann::json::object(), "m.json");
     apply_io_equipment(cfg, *io, "m.json");
     const std::string e = error_of([&] { HalMachineIo mio(*io, cfg, clock); });
-    EXPECT_NE(e.find("a \"simulated\" line needs --hil"), std::string::npos) << e;
+    EXPECT_NE(e.find("a \"simulated\" line needs thermoform-sim (the simulated machine)"), std::string::npos) << e;
     EXPECT_NE(e.find("io.lines."), std::string::npos) << e;
   }
   // A GPIO chip that is not there.

@@ -78,6 +78,13 @@ class ControllerModbusServer {
   std::list<Client> clients_;
 };
 
+// Starts the server a program's flags name: tcp "HOST:PORT" (port 0: any free port) or an RTU
+// serial device (at most one of them; nullptr when both are empty). Throws FwError naming the
+// flag. Prints where it serves on stderr, prefixed with `program`.
+std::unique_ptr<ControllerModbusServer> start_host_server(HostMailbox& mailbox, const FirmwareConfig& cfg,
+                                                          const std::string& tcp, const std::string& rtu,
+                                                          const ModbusServerOptions& options, const std::string& program);
+
 // Handles one received request on ctx (a modbus_t*): checks, applies, replies. Exposed for
 // tests that feed frames directly. Returns false if an exception was sent.
 bool handle_modbus_request(void* ctx, const std::uint8_t* req, int len, HostMailbox& mailbox,

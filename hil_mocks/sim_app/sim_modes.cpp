@@ -1,4 +1,4 @@
-// thermoform-fw --hil: the controller against tf::hil::SimulatedMachine in this process.
+// thermoform-sim: the controller against tf::hil::SimulatedMachine in this process.
 // Lines are in-process ("simulated"), field devices (temperature controllers, drive,
 // transducer, IR sensor) are reached over loopback Modbus TCP through the normal hal
 // drivers and the normal config path (the machine's machine_config_json()).
@@ -10,14 +10,16 @@
 
 #include <nlohmann/json.hpp>
 
-#include "fw_app.hpp"
+#include "sim_app.hpp"
 #include "tf/fw/controller_runtime.hpp"
 #include "tf/fw/machine_io_hal.hpp"
 #include "tf/fw/recipe_json.hpp"
 #include "tf/hal/clock.hpp"
 #include "tf/hil/simulated_machine.hpp"
 
-namespace tf::fw::app {
+namespace tf::sim_app {
+
+using namespace tf::fw;
 
 namespace {
 
@@ -49,10 +51,14 @@ Setup make_setup(const Options& o, const nlohmann::json& file) {
   auto io = hal::parse_io_config(machine.at("io"));
   if (!io) throw FwError("simulated machine config: " + io.error().message);
   s.io = *io;
-  const std::string where = o.config_file.empty() ? std::string("--hil defaults") : o.config_file;
-  s.cfg = parse_firmware_config(hil_firmware_section(file.value("firmware", nlohmann::json::object())), where);
+  const std::string where = o.config_file.empty() ? std::string("the simulated machine") : o.config_file;
+  nlohmann::json firmware = machine.at("firmware");
+  const nlohmann::json overrides = file.value("firmware", nlohmann::json::object());
+  if (!overrides.is_object()) throw FwError(where + ": \"firmware\" must be an object");
+  for (const auto& [k, v] : overrides.items()) firmware[k] = v;
+  s.cfg = parse_firmware_config(firmware, where);
   apply_io_equipment(s.cfg, s.io, where);
-  s.recipe = hil_default_recipe();
+  s.recipe = sim_default_recipe();
   if (!o.recipe_file.empty()) {
     std::ifstream f(o.recipe_file);
     if (!f) throw FwError(o.recipe_file + ": cannot open the recipe file");
@@ -73,7 +79,7 @@ Setup make_setup(const Options& o, const nlohmann::json& file) {
 
 }  // namespace
 
-Recipe hil_default_recipe() {
+Recipe sim_default_recipe() {
   Recipe r;
   r.material = Material::kAbs;  // the simulated sheet: 2 mm ABS
   r.heater_mode = HeaterMode::kPercent;
@@ -94,29 +100,20 @@ Recipe hil_default_recipe() {
   return r;
 }
 
-nlohmann::json hil_firmware_section(const nlohmann::json& overrides) {
-  // The simulated machine: 4 zones of 1000 W with 3000 W allowed at once, 150 mm travel.
-  nlohmann::json j = {{"heater_peak_power_w", 3000.0}, {"platform_travel_mm", 150.0}, {"platform_max_speed_mm_s", 200.0},
-                      {"platform_accel_mm_s2", 500.0}};
-  if (!overrides.is_object()) throw FwError("\"firmware\" must be an object");
-  for (const auto& [k, v] : overrides.items()) j[k] = v;
-  return j;
-}
-
-int run_hil(const Options& o, const nlohmann::json& file) {
+int run_realtime(const Options& o, const nlohmann::json& file) {
   Setup s = make_setup(o, file);
   SimClock clock(*s.sim);
   HalMachineIo mio(s.io, s.cfg, clock, &s.lines);
   HostMailbox mb(s.recipe);
   ControllerRuntime rt(s.cfg, mio, mb, clock);
-  auto server = start_server(o, mb, s.cfg);
-  if (!o.hil_no_sheet) s.sim->set_sheet_clamped(true);
-  s.sim->start_realtime(o.hil_speed);
+  auto server = start_host_server(mb, s.cfg, o.modbus_tcp, o.modbus_rtu, o.server, "thermoform-sim");
+  if (!o.no_sheet) s.sim->set_sheet_clamped(true);
+  s.sim->start_realtime(o.speed);
   mio.poll();
-  mio.start_polling(0.01 / o.hil_speed);
-  rt.start(kTickPeriodS / o.hil_speed);
-  std::cerr << "thermoform-fw: running against the simulated machine at " << o.hil_speed << "x real time"
-            << (o.hil_no_sheet ? "" : " (sheet clamped)") << "\n";
+  mio.start_polling(0.01 / o.speed);
+  rt.start(kTickPeriodS / o.speed);
+  std::cerr << "thermoform-sim: the controller running against the simulated machine at " << o.speed << "x real time"
+            << (o.no_sheet ? "" : " (sheet clamped)") << "\n";
   const auto t0 = std::chrono::steady_clock::now();
   State last = State::kFault;
   bool first = true;
@@ -124,7 +121,7 @@ int run_hil(const Options& o, const nlohmann::json& file) {
     std::this_thread::sleep_for(std::chrono::milliseconds(20));
     const auto st = mb.latest();
     if (first || st.out.state != last) {
-      std::fprintf(stderr, "thermoform-fw: t=%.1fs state=%s sheet=%.1fC pressure=%.1fkPa%s%s\n", clock.now_s(),
+      std::fprintf(stderr, "thermoform-sim: t=%.1fs state=%s sheet=%.1fC pressure=%.1fkPa%s%s\n", clock.now_s(),
                    state_name(st.out.state), st.in.sheet_temperature_c.value, st.in.chamber_pressure_kpa.value,
                    st.out.fault_cause != FaultCause::kNone ? " fault=" : "",
                    st.out.fault_cause != FaultCause::kNone ? fault_name(st.out.fault_cause) : "");
@@ -206,4 +203,4 @@ int run_demo_cycle(const Options& o, const nlohmann::json& file) {
   return 0;
 }
 
-}  // namespace tf::fw::app
+}  // namespace tf::sim_app
