@@ -23,6 +23,7 @@ struct RegistrationTag {
   int id = 0;
   Eigen::Vector2d center_mm{0, 0};
   double size_mm = 0;
+  double z_mm = 0;  // height above the sheet plane: frame tags on the clamp frame's top face; 0 on the sheet
 };
 
 struct TagLayoutOptions {
