@@ -111,7 +111,11 @@ std::string registration_json(const std::vector<RegistrationTag>& tags, double w
   j["coordinates"] = "mm on the sheet after transfer, origin at the sheet centre, x right, y away from the operator";
   j["tags"] = nlohmann::json::array();
   for (const auto& t : tags)
-    j["tags"].push_back({{"id", t.id}, {"center_mm", {t.center_mm.x(), t.center_mm.y()}}, {"size_mm", t.size_mm}});
+  {
+    nlohmann::json e = {{"id", t.id}, {"center_mm", {t.center_mm.x(), t.center_mm.y()}}, {"size_mm", t.size_mm}};
+    if (t.z_mm != 0) e["z_mm"] = t.z_mm;  // frame tags; the sheet's own tags lie in its plane
+    j["tags"].push_back(e);
+  }
   return j.dump(2) + "\n";
 }
 
@@ -135,8 +139,9 @@ std::vector<RegistrationTag> parse_registration_json(const std::string& text, co
       throw sim::Error(where + ": \"center_mm\" must be [x, y] in mm");
     if (!t.contains("size_mm") || !t["size_mm"].is_number() || !(t["size_mm"].get<double>() > 0))
       throw sim::Error(where + ": \"size_mm\" must be a positive number");
+    if (t.contains("z_mm") && !t["z_mm"].is_number()) throw sim::Error(where + ": \"z_mm\" must be a number (mm above the sheet plane)");
     tags.push_back({t["id"].get<int>(), {t["center_mm"][0].get<double>(), t["center_mm"][1].get<double>()},
-                    t["size_mm"].get<double>()});
+                    t["size_mm"].get<double>(), t.value("z_mm", 0.0)});
   }
   return tags;
 }

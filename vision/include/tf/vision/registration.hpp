@@ -16,6 +16,7 @@
 //
 // OpenCV stays out of this header; images cross it as tf::sim::Image (8-bit RGB).
 #include <Eigen/Core>
+#include <array>
 #include <memory>
 #include <string>
 #include <vector>
@@ -67,6 +68,8 @@ void check_image_size(const CameraModel& camera, int width, int height, const st
 
 // Loads PNG/JPEG/... through OpenCV as 8-bit RGB; throws tf::sim::Error naming the path.
 sim::Image load_camera_image(const std::string& path);
+// Writes an 8-bit RGB image (PNG, or what the extension names); throws naming the path.
+void save_camera_image(const sim::Image& rgb, const std::string& path);
 
 // ---------------------------------------------------------------------------------------------
 // Detection (shared by registration and camera calibration).
@@ -191,7 +194,15 @@ class SheetRegistrar {
   std::unique_ptr<Impl> impl_;
 };
 
-// One-shot form of the above.
+// The estimate alone, from tags already detected (corners in distorted image pixels): what
+// register_image does after detection. For tests and for detections made elsewhere.
+RegistrationResult estimate_offset(const std::vector<DetectedTag>& detections, const CameraModel& camera,
+                                   const TagLayout& frame, const TagLayout& sheet, const RegistrationOptions& options = {});
+
+// The four corners of a tag's outer black square in its layout's mm, in DetectedTag's order.
+std::array<Eigen::Vector2d, 4> tag_corners_mm(const RegistrationTag& tag);
+
+// One-shot form of SheetRegistrar.
 RegistrationResult register_sheet(const sim::Image& rgb, const CameraModel& camera, const TagLayout& frame,
                                   const TagLayout& sheet, const RegistrationOptions& options = {});
 

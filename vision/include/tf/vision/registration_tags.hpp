@@ -56,7 +56,7 @@ std::vector<RegistrationTag> layout_registration_tags(double sheet_width_mm, dou
 // centres fall in a module take its colour. Throws tf::sim::Error for an id outside tag36h11.
 void draw_registration_tags(sim::Image& print, const sim::PrintGeometry& g, const std::vector<RegistrationTag>& tags);
 
-// registration.json: {"family": "tag36h11", "tags": [{"id", "center_mm", "size_mm"}], plus
+// registration.json: {"family": "tag36h11", "tags": [{"id", "center_mm", "size_mm", "z_mm" when not 0}], plus
 // "sheet_width_mm", "sheet_length_mm", "mirrored_print"}.
 std::string registration_json(const std::vector<RegistrationTag>& tags, double sheet_width_mm,
                               double sheet_length_mm, bool mirrored_print);
