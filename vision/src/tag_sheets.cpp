@@ -108,6 +108,11 @@ sim::Image draw_frame_tag_labels(const TagLayout& frame, double dpi) {
   sim::Image page = draw_tag_page(grid, kA4WidthMm, kA4HeightMm, dpi, false);
   const auto g = sim::PrintGeometry::for_sheet(kA4WidthMm, kA4HeightMm, dpi);
   cv::Mat m(page.height, page.width, CV_8UC3, page.rgb.data());
+  // Which way up: the tag's printed top edge faces away from the operator (+y), as on the sheet.
+  const Eigen::Vector2d head = g.pixel_of_mm({-kA4WidthMm / 2 + 10, kA4HeightMm / 2 - 6});
+  cv::putText(m, "Cut out, stick each with its centre at x, y (mm) and the top edge away from the operator; z: height above the sheet",
+              cv::Point(static_cast<int>(head.x()), static_cast<int>(head.y())), cv::FONT_HERSHEY_SIMPLEX, dpi / 300.0 * 0.7,
+              cv::Scalar(0, 0, 0), std::max(1, static_cast<int>(dpi / 200)), cv::LINE_AA);
   for (size_t i = 0; i < grid.tags.size(); ++i) {
     const auto& t = grid.tags[i];
     const Eigen::Vector2d p = g.pixel_of_mm(t.center_mm + Eigen::Vector2d(-cell_w / 2 + 2, -0.5 * t.size_mm * kTotalOverBlack - 5));
