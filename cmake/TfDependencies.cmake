@@ -60,3 +60,6 @@ endif()
 add_library(tf_cholmod INTERFACE)
 target_include_directories(tf_cholmod SYSTEM INTERFACE ${CHOLMOD_INCLUDE_DIR})
 target_link_libraries(tf_cholmod INTERFACE ${CHOLMOD_LIBRARY})
+
+# The daemon hashes passwords (PBKDF2), API keys and uploads (SHA-256) with OpenSSL's libcrypto.
+tf_find_config(OpenSSL libssl-dev)

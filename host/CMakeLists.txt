@@ -1,9 +1,13 @@
 # tf::host: the user CLI `thermoform` and the daemon `thermoformd`.
 tf_library(tf_host
   PUBLIC tf_sim tf_vision tf_hal spdlog::spdlog CLI11::CLI11 nlohmann_json::nlohmann_json
-  PRIVATE SQLite::SQLite3 PkgConfig::HTTPLIB)
+  PRIVATE SQLite::SQLite3 PkgConfig::HTTPLIB OpenSSL::Crypto tf_fw tf_version)
+# The daemon serves the console from the source tree unless --console-dir says otherwise.
+target_compile_definitions(tf_host PRIVATE TF_CONSOLE_DIR="${CMAKE_CURRENT_SOURCE_DIR}/console")
 # Each `thermoform` subcommand is one file app/thermoform/cmd_*.cpp that registers itself.
 file(GLOB thermoform_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/app/thermoform/*.cpp)
-tf_executable(thermoform SOURCES ${thermoform_sources} LIBS tf_host)
+tf_executable(thermoform SOURCES ${thermoform_sources} LIBS tf_host PkgConfig::HTTPLIB)
 file(GLOB thermoformd_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/app/thermoformd/*.cpp)
 tf_executable(thermoformd SOURCES ${thermoformd_sources} LIBS tf_host)
+# `thermoformd --hil` starts these two beside it.
+add_dependencies(thermoformd thermoform-hil thermoform-fw)

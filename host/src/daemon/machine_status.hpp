@@ -1,0 +1,34 @@
+#pragma once
+// The controller's snapshot as the API's named status objects (controller, heaters, vacuum,
+// platform, switches, fault), with the state, fault and recipe-check names of the firmware
+// (tf::fw, the same code that generates docs/register-map.md).
+#include <string>
+
+#include <nlohmann/json.hpp>
+
+#include "daemon/controller_link.hpp"
+
+namespace tf::host::daemon {
+
+std::string controller_state_name(int code);
+std::string fault_cause_name(int code);
+std::string recipe_check_reason(int code);
+// Heat .. Lower: a cycle is running on the controller.
+bool is_cycle_state(int code);
+// The state names in code order (for the console's phase bar).
+nlohmann::json controller_state_names();
+
+// Platform position from the drive speed, integrated between polls and zeroed at the bottom
+// limit (the register map carries no position). An estimate, and named so in the API.
+class PlatformPositionEstimate {
+ public:
+  double update(const ControllerSnapshot& s);
+
+ private:
+  double position_mm_ = 0, last_s_ = 0;
+};
+
+// Fills objects["controller"], ["heaters"], ["vacuum"], ["platform"], ["switches"], ["fault"].
+void machine_objects(const ControllerSnapshot& s, double platform_position_mm, nlohmann::json& objects);
+
+}  // namespace tf::host::daemon
