@@ -6,3 +6,8 @@ foreach(src ${bench_sources})
   tf_executable(bench_${stem} SOURCES ${src}
     LIBS tf_host tf_fw tf_hil embree TBB::tbb CLI11::CLI11 nlohmann_json::nlohmann_json PkgConfig::MODBUS)
 endforeach()
+# The daemon's benchmark writes its store through the daemon's own (private) Store class.
+if(TARGET bench_daemon_status)
+  target_include_directories(bench_daemon_status PRIVATE ${CMAKE_SOURCE_DIR}/host/src)
+  target_link_libraries(bench_daemon_status PRIVATE PkgConfig::HTTPLIB)
+endif()

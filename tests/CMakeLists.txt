@@ -13,3 +13,11 @@ tf_tests_for(hal "tf_hal;PkgConfig::MODBUS")
 tf_tests_for(firmware "tf_fw;tf_hil;PkgConfig::MODBUS")
 tf_tests_for(hil_mocks "tf_hil;PkgConfig::MODBUS")
 tf_tests_for(host "tf_host;tf_hil;PkgConfig::HTTPLIB;SQLite::SQLite3")
+
+# The operator console in headless Chromium (playwright-core from tests/browser/package.json,
+# installed by scripts/setup with npm ci); runs when node, Debian's chromium and the module are there.
+find_program(TF_NODE node)
+if(TF_NODE AND EXISTS /usr/bin/chromium AND EXISTS ${CMAKE_SOURCE_DIR}/tests/browser/node_modules/playwright-core)
+  add_test(NAME browser_console COMMAND ${TF_NODE} ${CMAKE_SOURCE_DIR}/tests/browser/console.spec.mjs ${CMAKE_BINARY_DIR})
+  set_tests_properties(browser_console PROPERTIES LABELS "host;browser" TIMEOUT 240)
+endif()

@@ -176,10 +176,11 @@ nlohmann::json JobManager::get(std::int64_t id) {
 }
 
 fs::path JobManager::output_file(std::int64_t id, const std::string& relative) {
-  (void)get(id);
+  // The path is checked before anything else, so a refused path says so whatever the job.
   std::string why;
   auto p = confined_path(data_ / "jobs" / std::to_string(id) / "out", relative, why);
   if (!p) throw ApiError(400, "download path refused: " + why);
+  (void)get(id);
   if (!fs::is_regular_file(*p)) throw ApiError(404, "job " + std::to_string(id) + " has no file \"" + relative + "\"");
   return *p;
 }
