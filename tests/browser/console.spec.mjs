@@ -34,12 +34,13 @@ async function main() {
     setTimeout(() => rej(new Error('thermoformd did not start: ' + log)), 30000);
   });
   const creds = JSON.parse(readFileSync(join(data, 'admin-credentials.json'), 'utf8'));
-  browser = await chromium.launch({
-    executablePath: '/usr/bin/chromium', headless: true,
+  // A fresh profile (--user-data-dir) per run: playwright passes it for a persistent context.
+  browser = await chromium.launchPersistentContext(join(data, 'chromium-profile'), {
+    executablePath: '/usr/bin/chromium', headless: true, bypassCSP: true /* waitForFunction evaluates code; the console's own CSP forbids eval */, viewport: { width: 1024, height: 1366 },  // a tablet, portrait
     args: ['--headless', '--no-sandbox', '--disable-gpu', '--disable-quic', '--no-first-run', '--disable-background-networking',
-           '--disable-component-update', '--disable-sync', '--user-data-dir=' + join(data, 'chromium-profile')],
+           '--disable-component-update', '--disable-sync'],
   });
-  const page = await browser.newPage({ viewport: { width: 1024, height: 1366 } });  // a tablet, portrait
+  const page = browser.pages()[0] || await browser.newPage();
   const errors = [];
   page.on('pageerror', (e) => errors.push(String(e)));
   await page.goto(url + '/');
@@ -82,7 +83,7 @@ async function main() {
   await page.waitForTimeout(700);  // the dangerous buttons are locked briefly after any dialog
   await page.getByTestId('reset').click();
   await page.getByTestId('confirm').click();
-  await page.waitForSelector('#banner.hidden', { timeout: 15000 });
+  await page.waitForSelector('#banner.hidden', { state: 'attached', timeout: 15000 });
   check(!/fault/.test(await page.getByTestId('state').textContent()), 'reset cleared the fault and the banner');
   check(errors.length === 0, 'no script errors (' + errors.join('; ') + ')');
   if (Date.now() > deadline) throw new Error('the browser test took too long');

@@ -28,7 +28,9 @@ inline std::string bin(const std::string& name) { return std::string(TF_BINARY_D
 inline pid_t spawn_process(const std::vector<std::string>& argv, int* stdout_fd, const std::string& log, int* stdin_fd = nullptr) {
   int out[2], in[2];
   EXPECT_EQ(pipe(out), 0);
-  if (stdin_fd) EXPECT_EQ(pipe(in), 0);
+  if (stdin_fd) {
+    EXPECT_EQ(pipe(in), 0);
+  }
   const pid_t pid = fork();
   if (pid == 0) {
     prctl(PR_SET_PDEATHSIG, SIGKILL);

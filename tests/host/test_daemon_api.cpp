@@ -102,8 +102,11 @@ TEST(DaemonApi, SigkillMidCycleAndRestartCompletesTheRecord) {
   // The record carries the controller's real outcome: completed exactly when the controller
   // counted the cycle, otherwise its fault (heartbeat_lost if the restart took too long).
   const int count = d2.status()["controller"]["cycle_count"];
-  if (c["status"] == "completed") EXPECT_EQ(count, 1) << c.dump();
-  else EXPECT_EQ(c["status"], "error") << c.dump();
+  if (c["status"] == "completed") {
+    EXPECT_EQ(count, 1) << c.dump();
+  } else {
+    EXPECT_EQ(c["status"], "error") << c.dump();
+  }
   EXPECT_GT(c["telemetry_samples"].get<int>(), 2);
 }
 
@@ -294,7 +297,9 @@ TEST(DaemonApi, StatusStreamSendsSnapshotThenChangedFieldsOnly) {
     EXPECT_EQ(events[i].first, "status_update");
     EXPECT_FALSE(events[i].second["status"].empty());
     // Only changed fields: the link description never changes and is never resent.
-    if (events[i].second["status"].contains("controller")) EXPECT_FALSE(events[i].second["status"]["controller"].contains("link"));
+    if (events[i].second["status"].contains("controller")) {
+      EXPECT_FALSE(events[i].second["status"]["controller"].contains("link"));
+    }
   }
   d.post("/api/machine/abort", nlohmann::json::object());
 }
