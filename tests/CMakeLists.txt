@@ -12,7 +12,7 @@ tf_tests_for(vision "tf_vision;${OpenCV_LIBS};apriltag::apriltag")
 tf_tests_for(hal "tf_hal;PkgConfig::MODBUS")
 tf_tests_for(firmware "tf_fw;tf_hil;PkgConfig::MODBUS")
 tf_tests_for(hil_mocks "tf_hil;PkgConfig::MODBUS")
-tf_tests_for(host "tf_host;tf_hil;PkgConfig::HTTPLIB;SQLite::SQLite3")
+tf_tests_for(host "tf_host;tf_hil;PkgConfig::HTTPLIB;SQLite::SQLite3;${OpenCV_LIBS};apriltag::apriltag")
 
 # The operator console in headless Chromium (playwright-core from tests/browser/package.json,
 # installed by scripts/setup with npm ci); runs when node, Debian's chromium and the module are there.
