@@ -1,7 +1,7 @@
 # tf::host: the user CLI `thermoform` and the daemon `thermoformd`.
 tf_library(tf_host
   PUBLIC tf_sim tf_vision tf_hal spdlog::spdlog CLI11::CLI11 nlohmann_json::nlohmann_json
-  PRIVATE SQLite::SQLite3 PkgConfig::HTTPLIB OpenSSL::Crypto tf_fw tf_version)
+  PRIVATE SQLite::SQLite3 PkgConfig::HTTPLIB OpenSSL::Crypto tf_fw tf_version ${OpenCV_LIBS})
 # The daemon serves the console from the source tree unless --console-dir says otherwise.
 target_compile_definitions(tf_host PRIVATE TF_CONSOLE_DIR="${CMAKE_CURRENT_SOURCE_DIR}/console")
 # Each `thermoform` subcommand is one file app/thermoform/cmd_*.cpp that registers itself.

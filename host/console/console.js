@@ -293,12 +293,16 @@ async function loadJobs() {
       ${j.error ? `<div class="${j.status === 'error' ? 'error' : 'muted'}">${escapeHtml(j.error)}</div>` : ''}
       ${j.status === 'running' || j.status === 'queued' ? `<div class="progress"><div style="width:${(100 * j.progress).toFixed(0)}%"></div></div>` : ''}
       <div class="files muted small"></div></div>
-      <div>${j.status === 'running' || j.status === 'queued' ? '<button class="small cancel">Cancel</button>' : '<button class="small delete">Delete</button>'}</div>
+      <div>${j.status === 'running' || j.status === 'queued' ? '<button class="small cancel">Cancel</button>' : '<button class="small delete">Delete</button>'}
+      ${j.status === 'completed' ? '<button class="small onsheet" title="this job\'s print is on the sheet: check its alignment">On the sheet</button>' : ''}</div>
       <div class="pics"></div>`;
     el.appendChild(div);
     const c = div.querySelector('.cancel'), d = div.querySelector('.delete');
     if (c) c.onclick = async () => { if (await confirmAction('Cancel the job?', `Job ${j.id} stops preparing.`)) api('POST', `/api/jobs/${j.id}/cancel`).catch((e) => toast(e.message, true)); };
     if (d) d.onclick = async () => { if (await confirmAction('Delete the job?', `Job ${j.id} and every file it wrote are removed.`)) api('DELETE', `/api/jobs/${j.id}`).then(loadJobs).catch((e) => toast(e.message, true)); };
+    const os = div.querySelector('.onsheet');
+    if (os) os.onclick = () => api('POST', '/api/alignment/sheet', { job_id: j.id }).then(() => { $('job-select').value = String(j.id); toast(`alignment checks job ${j.id}`); })
+      .catch((e) => toast(e.message, true));
     const outs = j.outputs || [];
     for (const pic of ['print.png', 'preview.png', 'thickness.png']) {
       if (!outs.some((o) => o.name === pic)) continue;

@@ -174,8 +174,6 @@ struct SimulatedMachine {
       std::this_thread::sleep_for(std::chrono::milliseconds(25));
     }
     ASSERT_TRUE(j.is_object() && j.contains("io")) << slurp(dir + "/hil.log");
-    j["firmware"] = {{"heater_peak_power_w", 3000.0}, {"platform_travel_mm", 150.0}, {"platform_max_speed_mm_s", 200.0},
-                     {"platform_accel_mm_s2", 500.0}};
     std::ofstream(mcfg) << j.dump();
     controller = spawn_process({bin("thermoform-fw"), "--config", mcfg, "--modbus-tcp", "127.0.0.1:0"}, &fw_out, dir + "/fw.log");
     std::smatch m;

@@ -179,7 +179,7 @@ TEST(DaemonApi, PathTraversalIsRefusedAndNothingIsWritten) {
 
 TEST(DaemonApi, TwoClientsRacingToStartExactlyOneWins) {
   Daemon d;
-  d.start(fresh_dir("tfd"), kHil);
+  d.start(fresh_dir("tfd"), {"--hil", "--hil-speed", "5"});  // slow: the cycle is still heating at the abort
   ASSERT_TRUE(d.wait_state("ready", 20));
   std::atomic<int> go{0};
   int codes[4] = {0, 0, 0, 0};

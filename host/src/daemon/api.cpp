@@ -416,6 +416,19 @@ Api::Api(DaemonCore& core) : core_(core), svr_(std::make_unique<httplib::Server>
     return nlohmann::json(nullptr);
   }, true);
 
+  // ---------------------------------------------------------------- alignment (camera registration)
+  route("GET", "/api/alignment", viewer, [&c](auto&, auto&, auto&) { return c.alignment().latest(); });
+  route("POST", "/api/alignment/sheet", op, [&c](const httplib::Request& req, auto&, const Principal& p) {
+    return c.set_alignment_job(parse_body(req), p);
+  });
+  route("GET", "/api/alignment/overlay.png", viewer, [&c](const httplib::Request&, httplib::Response& res, auto&) {
+    const std::string png = c.alignment().overlay_png();
+    if (png.empty()) throw ApiError(404, "no overlay yet: the camera has not registered a sheet");
+    res.status = 200;
+    res.set_content(png, "image/png");
+    return nlohmann::json(nullptr);
+  }, true);
+
   // ---------------------------------------------------------------- console
   const std::string dir = core_.options().console_dir;
   if (!dir.empty() && fs::is_directory(dir)) {

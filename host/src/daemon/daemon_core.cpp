@@ -67,6 +67,7 @@ DaemonCore::DaemonCore(DaemonOptions options) : opt_(std::move(options)) {
   recorder_ = std::make_unique<CycleRecorder>(*store_, opt_.telemetry_hz,
                                               [this](std::int64_t id, const std::string& st) { on_cycle_end(id, st); });
   jobs_ = std::make_unique<JobManager>(*store_, hub_, opt_.data_dir);
+  alignment_ = std::make_unique<AlignmentMonitor>(opt_.alignment, hub_);
   estop_latched_ = store_->setting("safety.emergency_stop_latched").value_or("0") == "1";
   if (auto b = store_->open_batch()) {
     batch_ = {{"id", (*b)["id"]}, {"recipe_id", (*b)["recipe_id"]}, {"count", (*b)["count"]}, {"done", (*b)["done"]},
@@ -80,9 +81,8 @@ DaemonCore::~DaemonCore() { stop(); }
 
 void DaemonCore::start() {
   recorder_->recover();
-  hub_.update_many({{"cycle", {{"id", nullptr}, {"status", "standby"}}},
-                    {"alignment", {{"available", false}, {"source", "none"}, {"offset", nullptr},
-                                   {"message", "no camera configured"}}}});
+  hub_.update("cycle", {{"id", nullptr}, {"status", "standby"}});
+  alignment_->start();
   publish_alarms();
   publish_batch();
   publish_safety();
@@ -93,6 +93,7 @@ void DaemonCore::start() {
 void DaemonCore::stop() {
   if (link_) link_->stop();
   if (jobs_) jobs_->stop();
+  if (alignment_) alignment_->stop();
   hub_.close();
   hil_.reset();
 }
@@ -291,8 +292,6 @@ nlohmann::json DaemonCore::start_locked(const nlohmann::json& row, std::optional
   }
   auto snap = connected_snapshot();
   if (snap->state() != kReady) throw ApiError(409, "cannot start: " + not_ready_reason(*snap));
-  // The alignment check (registration): recorded with the cycle.
-  nlohmann::json alignment = hub_.get("alignment");
   nlohmann::json recipe = row["fields"];
   recipe["recipe_id"] = row["id"];
   std::optional<std::int64_t> job_id;
@@ -301,6 +300,35 @@ nlohmann::json DaemonCore::start_locked(const nlohmann::json& row, std::optional
     auto job = jobs_->get(body["job_id"].get<std::int64_t>());
     recipe["job_id"] = job["id"];
     recipe["job_name"] = job["name"];
+    job_id = job["id"].get<std::int64_t>();
+  }
+  // The alignment check (camera registration), recorded with the cycle. With a camera, a sheet
+  // further off than the recipe's tolerance (or not measured) is refused unless overridden.
+  nlohmann::json alignment = alignment_->latest();
+  const double tol = row["fields"].value("alignment_tolerance_mm", 0.3);
+  alignment["tolerance_mm"] = tol;
+  if (alignment_->configured()) {
+    const bool measured = alignment.value("ok", false);
+    const double off = alignment.value("max_displacement_mm", 1e9);
+    const bool right_job = !job_id || alignment.value("job_id", std::int64_t{0}) == *job_id;
+    std::string why;
+    if (!measured) why = "the sheet's alignment is not measured (" + alignment.value("error", std::string("no result")) + ")";
+    else if (!right_job) why = "the alignment was measured for job " + alignment["job_id"].dump() + ", not the job on this cycle";
+    else if (off > tol) {
+      char b[160];
+      std::snprintf(b, sizeof b, "the sheet is %.2f mm off where the mold expects it (tolerance %.2f mm)", off, tol);
+      why = std::string(b) + ": " + alignment.value("correction", std::string(""));
+    }
+    alignment["within_tolerance"] = why.empty();
+    if (!why.empty()) {
+      const bool override_ok = body.value("override_alignment", false) == true;
+      if (!override_ok) throw ApiError(409, "alignment: " + why + "; fix the sheet, or start with override_alignment", alignment);
+      alignment["overridden_by"] = user_of(who);
+      alignment["override_reason"] = body.value("override_reason", std::string(""));
+      store_->audit(user_of(who), "cycle.alignment_override", {{"reason", alignment["override_reason"]}, {"why", why}, {"alignment", alignment}});
+    }
+  } else {
+    alignment["checked"] = false;
   }
   const auto words = encode_recipe_registers(row["fields"]);
   const auto count = snap->cycle_count();
@@ -327,10 +355,13 @@ nlohmann::json DaemonCore::start_locked(const nlohmann::json& row, std::optional
     if (!code) return code.error();
     *check = *code;
     if (*code != 0) return hal::make_error(hal::HalError::Code::kBadResponse, "start refused");
+    if (!st) *check = 0;  // refused with an exception but no reason recorded
     return st;
   });
   if (!r) {
     recorder_->cancel(cycle_id);
+    if (*check == 0)
+      throw ApiError(422, "the controller refused the start without a reason (" + r.error().message + "): check its state and recipe limits");
     if (*check > 0)
       throw ApiError(422, "the controller refused the start: " + recipe_check_reason(*check) + " (recipe check " +
                               std::to_string(*check) + ")", {{"recipe_check", *check}, {"reason", recipe_check_reason(*check)}});
@@ -487,6 +518,23 @@ nlohmann::json DaemonCore::cancel_batch(std::int64_t batch_id, const Principal& 
   auto out = batch_;
   batch_ = nullptr;
   return out;
+}
+
+nlohmann::json DaemonCore::set_alignment_job(const nlohmann::json& body, const Principal& who) {
+  if (!alignment_->configured()) throw ApiError(409, "no camera configured: start thermoformd with --camera, --camera-calibration and --frame-layout");
+  if (!body.is_object() || !body.contains("job_id") || !body["job_id"].is_number_integer())
+    throw ApiError(400, "give {\"job_id\": N}: the job whose print is on the sheet");
+  const auto id = body["job_id"].get<std::int64_t>();
+  const auto job = jobs_->get(id);
+  if (job["status"] != "completed") throw ApiError(409, "job " + std::to_string(id) + " is " + job["status"].get<std::string>() + ": it has no registration.json yet");
+  const auto path = jobs_->output_file(id, "registration.json");
+  try {
+    alignment_->set_sheet(path.string(), id);
+  } catch (const std::exception& e) {
+    throw ApiError(422, std::string("the job's registration.json cannot be used: ") + e.what());
+  }
+  store_->audit(user_of(who), "alignment.sheet", {{"job_id", id}});
+  return {{"job_id", id}};
 }
 
 // ------------------------------------------------------------------ simulated machine

@@ -12,6 +12,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "daemon/alignment.hpp"
 #include "daemon/auth.hpp"
 #include "daemon/controller_link.hpp"
 #include "daemon/cycle_recorder.hpp"
@@ -39,6 +40,7 @@ struct DaemonOptions {
   int max_failed_logins = 5;
   double lockout_s = 300;
   std::string bin_dir;  // where thermoform-hil and thermoform-fw are (--hil)
+  AlignmentOptions alignment;
 };
 
 class DaemonCore {
@@ -55,6 +57,9 @@ class DaemonCore {
   JobManager& jobs() { return *jobs_; }
   HilMachine* hil() { return hil_.get(); }
   ControllerLink& link() { return *link_; }
+  AlignmentMonitor& alignment() { return *alignment_; }
+  // POST /api/alignment/sheet {"job_id": N}: the job whose print is on the sheet.
+  nlohmann::json set_alignment_job(const nlohmann::json& body, const Principal& who);
   // The bootstrap credentials written on the first start (null afterwards).
   const nlohmann::json& bootstrap_credentials() const { return bootstrap_; }
 
@@ -102,6 +107,7 @@ class DaemonCore {
   std::unique_ptr<ControllerLink> link_;
   std::unique_ptr<CycleRecorder> recorder_;
   std::unique_ptr<JobManager> jobs_;
+  std::unique_ptr<AlignmentMonitor> alignment_;
   PlatformPositionEstimate platform_;
   nlohmann::json bootstrap_ = nullptr;
 

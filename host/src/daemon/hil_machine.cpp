@@ -89,10 +89,7 @@ HilMachine::HilMachine(const std::string& bin_dir, const std::string& work_dir, 
     stop_child(plant_);
     throw std::runtime_error("thermoform-hil did not write its machine config to " + plant_cfg);
   }
-  // The simulated machine's own figures (firmware/app/hil_modes.cpp, hil_firmware_section):
-  // 4 zones of 1000 W with 3000 W allowed at once, 150 mm travel.
-  cfg["firmware"] = {{"heater_peak_power_w", 3000.0}, {"platform_travel_mm", 150.0}, {"platform_max_speed_mm_s", 200.0},
-                     {"platform_accel_mm_s2", 500.0}};
+  // thermoform-hil's config carries the firmware section that fits its machine (peak power, travel).
   std::ofstream(machine_cfg) << cfg.dump(2);
   int err_fd = -1;
   controller_ = spawn({fw, "--config", machine_cfg, "--modbus-tcp", "127.0.0.1:0"}, nullptr, &err_fd);

@@ -111,7 +111,11 @@ nlohmann::json JobManager::create(const std::string& name, const UploadedFile& m
     write_file(incoming / "input" / model.filename, model.content);
     for (const auto& a : assets) write_file(incoming / "input" / a.filename, a.content);
     try {
-      (void)sim::load_model((incoming / "input" / model.filename).string());
+      const auto mesh = sim::load_model((incoming / "input" / model.filename).string());
+      if (mesh.num_faces() == 0)
+        throw ApiError(422, "the model \"" + model.filename + "\" has no faces: export it as a surface mesh (OBJ, STL, glTF, ...)");
+    } catch (const ApiError&) {
+      throw;
     } catch (const std::exception& e) {
       std::string msg = e.what();
       const std::string tmp = (incoming / "input").string() + "/";

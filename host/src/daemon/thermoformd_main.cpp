@@ -59,6 +59,9 @@ int run_thermoformd(int argc, char** argv) {
   app.add_option("--token-lifetime-s", o.token_lifetime_s, "login token lifetime")->capture_default_str()->check(CLI::Range(10.0, 86400.0 * 30));
   app.add_option("--max-failed-logins", o.max_failed_logins, "failed logins from one address before its lockout")->capture_default_str()->check(CLI::Range(1, 1000));
   app.add_option("--lockout-s", o.lockout_s, "lockout after too many failed logins")->capture_default_str()->check(CLI::Range(1.0, 86400.0));
+  app.add_option("--camera", o.alignment.source, "alignment camera: v4l2:/dev/video0, v4l2:N or folder:DIR (the newest image in DIR)");
+  app.add_option("--camera-calibration", o.alignment.camera_json, "the camera's camera.json (thermoform camera-calibrate)");
+  app.add_option("--frame-layout", o.alignment.frame_json, "the clamp frame's tags, frame.json (thermoform frame-template)");
   app.add_option("--log-level", log_level, "trace, debug, info, warn, error or off (default: info)");
   CLI11_PARSE(app, argc, argv);
   try {
