@@ -1,0 +1,80 @@
+#pragma once
+// Dense optical flow between a reference image and a second image (paper §3.3, "deformation
+// estimation"): flow(x) is where the reference's pixel x went, img(x + flow(x)) ~ ref(x).
+// Pixels are OpenCV's: the centre of pixel (col, row) is at (col, row).
+//
+// Methods (all OpenCV; docs/calibration.md has their measured accuracy and speed):
+//  - kLargeDisplacement (default): SIFT matches between contrast-equalised images, ratio test,
+//    a local-consistency filter, sparse-to-dense interpolation of the matches (EpicFlow's
+//    edge-aware interpolator), then DIS refinement at half and full resolution. Does not rely
+//    on small motion: a roughly aligned scan is 100 px and more away in places.
+//  - kDis: DIS alone (cv::DISOpticalFlow): excellent within its pyramid's reach.
+//  - kBrox: the paper's method, Brox et al. 2004: cv::VariationalRefinement in a coarse-to-fine
+//    pyramid of steepness eta 0.95, smoothness alpha 20, gradient weight gamma 5, on the three
+//    colour channels in turn at each level. Slow and small-motion only; kept for comparison.
+#include <string>
+#include <vector>
+
+#include "tf/sim/mesh/mesh.hpp"
+#include "tf/sim/progress.hpp"
+
+namespace tf::vision {
+
+enum class FlowMethod { kLargeDisplacement, kDis, kBrox };
+
+// "large", "dis", "brox"; parse throws tf::sim::Error listing the names.
+std::string flow_method_name(FlowMethod m);
+FlowMethod parse_flow_method(const std::string& name);
+
+struct FlowField {
+  int width = 0, height = 0;
+  std::vector<float> uv;  // (u, v) per pixel, row-major, pixels
+
+  bool empty() const { return width <= 0 || height <= 0; }
+  float u(int col, int row) const { return uv[(static_cast<size_t>(row) * width + col) * 2]; }
+  float v(int col, int row) const { return uv[(static_cast<size_t>(row) * width + col) * 2 + 1]; }
+};
+
+struct FlowOptions {
+  FlowMethod method = FlowMethod::kLargeDisplacement;
+  // kBrox (the paper's values)
+  double brox_alpha = 20.0, brox_gamma = 5.0, brox_delta = 5.0, brox_eta = 0.95;
+  int brox_min_size_px = 24;  // coarsest level's shorter side
+  // kLargeDisplacement
+  double match_scale = 0.5;        // images are matched at this scale
+  double ratio_test = 0.8;         // Lowe's ratio
+  double consistency_px = 3.0;     // a match whose displacement differs from its neighbours' median by more (matching scale) is dropped
+  int max_matches = 30000;         // the interpolator's limit is 32767
+};
+
+struct FlowReport {
+  FlowMethod method = FlowMethod::kLargeDisplacement;
+  double seconds = 0;
+  int features_ref = 0, features_img = 0;  // kLargeDisplacement
+  int matches = 0, consistent_matches = 0;
+  int pyramid_levels = 0;                  // kBrox
+};
+
+// Both images the same size. Throws tf::sim::Error for empty or mismatched images, and for
+// kLargeDisplacement when too few consistent matches are found (the images do not overlap or
+// are not the same pattern).
+FlowField compute_flow(const sim::Image& ref, const sim::Image& img, const FlowOptions& options = {},
+                       FlowReport* report = nullptr, const sim::ProgressFn& progress = {});
+
+// Middlebury .flo through OpenCV's optflow writer and reader; errors name the path.
+void write_flo(const FlowField& flow, const std::string& path);
+FlowField read_flo(const std::string& path);
+
+// The Middlebury colour wheel (Baker et al. 2011): hue is the direction, saturation the length
+// relative to max_magnitude_px (0: the field's largest finite length). Unknown flow is black.
+sim::Image flow_colour_image(const FlowField& flow, double max_magnitude_px = 0);
+
+// Mean and 95th percentile end-point error of a flow against a reference flow over the
+// pixels where mask (width * height, non-zero = counted; empty = all) is set.
+struct EndPointError {
+  double mean = 0, p95 = 0, max = 0;
+  long count = 0;
+};
+EndPointError end_point_error(const FlowField& flow, const FlowField& truth, const std::vector<std::uint8_t>& mask = {});
+
+}  // namespace tf::vision
