@@ -26,7 +26,7 @@ Pair smooth_pair(int n, double amplitude_px, unsigned seed) {
   const PatternOptions o = test_images::square_pattern_options(n, seed);
   p.layout = pattern_layout(o);
   p.ref = test_images::rgb_mat(render_pattern(p.layout, o));
-  test_images::warp_by(p.ref, test_images::SmoothWarp::random(n, n, amplitude_px, 4, 0, 0, 0, seed), p.img, p.truth);
+  test_images::warp_by(p.ref, test_images::SmoothWarp::random(n, n, amplitude_px, 4, 0, 0, 0, seed).waves_up_to(amplitude_px, n, n), p.img, p.truth);
   return p;
 }
 
@@ -41,8 +41,8 @@ double max_length(const FlowField& f) {
 TEST(Flow, SmoothWarpUpTo40PxAt2048) {
   const Pair p = smooth_pair(2048, 40.0, 11);
   const double biggest = max_length(p.truth);
-  ASSERT_GT(biggest, 25.0);
-  ASSERT_LE(biggest, 45.0);
+  ASSERT_GT(biggest, 38.0);
+  ASSERT_LE(biggest, 40.5);
   FlowOptions o;  // the default method
   FlowReport rep;
   const FlowField f = compute_flow(test_images::image_of(p.ref), test_images::image_of(p.img), o, &rep);

@@ -16,8 +16,8 @@ TEST(FlowLarge, RoughlyAlignedScanAt2048) {
   const PatternOptions po = test_images::square_pattern_options(n, 21);
   const PatternLayout L = pattern_layout(po);
   const cv::Mat ref = test_images::rgb_mat(render_pattern(L, po));
-  // 4 degrees of rotation (70 px at the corners), a 90 px shift and 40 px of waves.
-  const auto warp = test_images::SmoothWarp::random(n, n, 40.0, 3, 4.0 * M_PI / 180, 90, -60, 21);
+  // 8 degrees of rotation (200 px at the corners), a 140 px shift and 45 px of waves.
+  const auto warp = test_images::SmoothWarp::random(n, n, 45.0, 3, 8.0 * M_PI / 180, 120, -80, 21);
   cv::Mat img;
   FlowField truth;
   test_images::warp_by(ref, warp, img, truth);

@@ -140,8 +140,12 @@ fs::path write_scan(const Fixture& fx, const std::string& name, const ScanSpoil&
       if (!chart_q({(c + 0.5) / tw, 1.0 - (r + 0.5) / th}, half, q)) continue;
       const Eigen::Vector2d X = material_of(q);
       const Eigen::Vector2d px = L.geometry.pixel_of_mm(X) - Eigen::Vector2d(0.5, 0.5);
-      cv::Vec3f col;
-      cv::getRectSubPix(pat_spoiled, cv::Size(1, 1), cv::Point2f(float(px.x()), float(px.y()))).convertTo(cv::Mat(1, 1, CV_32FC3, &col), CV_32FC3);
+      const int c0 = std::clamp(int(std::floor(px.x())), 0, pat.cols - 2), r0 = std::clamp(int(std::floor(px.y())), 0, pat.rows - 2);
+      const float fx = float(std::clamp(px.x() - c0, 0.0, 1.0)), fy = float(std::clamp(px.y() - r0, 0.0, 1.0));
+      cv::Vec3f col = cv::Vec3f(pat_spoiled.at<cv::Vec3b>(r0, c0)) * ((1 - fx) * (1 - fy)) +
+                      cv::Vec3f(pat_spoiled.at<cv::Vec3b>(r0, c0 + 1)) * (fx * (1 - fy)) +
+                      cv::Vec3f(pat_spoiled.at<cv::Vec3b>(r0 + 1, c0)) * ((1 - fx) * fy) +
+                      cv::Vec3f(pat_spoiled.at<cv::Vec3b>(r0 + 1, c0 + 1)) * (fx * fy);
       const double e = 1e-3, gx = (dome(q + Eigen::Vector2d(e, 0)) - dome(q - Eigen::Vector2d(e, 0))) / (2 * e),
                    gy = (dome(q + Eigen::Vector2d(0, e)) - dome(q - Eigen::Vector2d(0, e))) / (2 * e);
       const double shade = 0.35 + 0.65 * std::max(0.0, Eigen::Vector3d(-gx, -gy, 1).normalized().dot(light)) / light.z();

@@ -10,11 +10,11 @@
 
 namespace tf::vision::test_images {
 
-// A square pattern of n x n pixels at 200 dpi (a 260 mm sheet at n = 2048).
+// A 260 mm square sheet's pattern at n x n pixels (200 dpi at n = 2048).
 inline PatternOptions square_pattern_options(int n, std::uint64_t seed = 7) {
   PatternOptions o;
-  o.dpi = 200;
-  o.sheet_width_mm = o.sheet_length_mm = n * 25.4 / o.dpi;
+  o.sheet_width_mm = o.sheet_length_mm = 260.0;
+  o.dpi = n * 25.4 / o.sheet_width_mm;
   o.seed = seed;
   return o;
 }
@@ -51,6 +51,17 @@ struct SmoothWarp {
     }
     return s;
   }
+  // Scales the waves so that the largest displacement over a w x h image is max_px (the
+  // rotation and translation stay).
+  SmoothWarp& waves_up_to(double max_px, int w, int h) {
+    double m = 0;
+    SmoothWarp waves = *this;
+    waves.rotation_rad = waves.tx = waves.ty = 0;
+    for (int y = 0; y < h; y += 16)
+      for (int x = 0; x < w; x += 16) m = std::max(m, cv::norm(waves.at(x, y)));
+    for (Mode& md : modes) md.ax *= max_px / m, md.ay *= max_px / m;
+    return *this;
+  }
   cv::Vec2d at(double x, double y) const {
     const double c = std::cos(rotation_rad), sn = std::sin(rotation_rad), dx = x - cx, dy = y - cy;
     double u = c * dx - sn * dy - dx + tx, v = sn * dx + c * dy - dy + ty;
@@ -77,7 +88,7 @@ inline void warp_by(const cv::Mat& ref, const SmoothWarp& w, cv::Mat& img, FlowF
       truth.uv[(size_t(y) * ref.cols + x) * 2] = float(f[0]);
       truth.uv[(size_t(y) * ref.cols + x) * 2 + 1] = float(f[1]);
       double px = x, py = y;
-      for (int it = 0; it < 30; ++it) {
+      for (int it = 0; it < 14; ++it) {
         const cv::Vec2d g = w.at(px, py);
         px = x - g[0];
         py = y - g[1];

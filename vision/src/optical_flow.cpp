@@ -225,6 +225,19 @@ cv::Mat large_displacement_flow(const cv::Mat& ref, const cv::Mat& img, const Fl
   }
   cv::Mat flow = resized_flow(flow_s, ref.size());
   dis_refine(ref_n, img_n, flow);
+  // A last variational pass on the colour channels (the paper's energy, at full resolution
+  // only): DIS works on grey, the channels carry independent detail.
+  sim::report(progress, "flow", 0.9, "variational refinement");
+  std::vector<cv::Mat> rc, ic;
+  cv::split(normalised(ref, kNormaliseSigmaPx), rc);
+  cv::split(normalised(img, kNormaliseSigmaPx), ic);
+  cv::Ptr<cv::VariationalRefinement> vr = cv::VariationalRefinement::create();
+  vr->setAlpha(static_cast<float>(o.brox_alpha));
+  vr->setGamma(static_cast<float>(o.brox_gamma));
+  vr->setDelta(static_cast<float>(o.brox_delta));
+  vr->setFixedPointIterations(3);
+  vr->setSorIterations(5);
+  for (int c = 0; c < 3; ++c) vr->calc(rc[c], ic[c], flow);
   return flow;
 }
 
