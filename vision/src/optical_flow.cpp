@@ -4,6 +4,7 @@
 // brightness-constancy methods see them.
 #include <algorithm>
 #include <chrono>
+#include <ctime>
 #include <cmath>
 #include <numeric>
 #include <opencv2/features2d.hpp>
@@ -22,6 +23,19 @@ namespace {
 
 constexpr double kNormaliseSigmaPx = 12.0;  // local normalisation window at full resolution
 constexpr int kMinConsistentMatches = 50;
+
+double cpu_now() { return double(std::clock()) / CLOCKS_PER_SEC; }
+
+// Adds the CPU time since the last call to the report under `stage`.
+struct StageClock {
+  FlowReport& rep;
+  double t = cpu_now();
+  void lap(const char* stage) {
+    const double n = cpu_now();
+    rep.stage_cpu_seconds.emplace_back(stage, n - t);
+    t = n;
+  }
+};
 
 // 8-bit image with each channel's local mean removed and local contrast scaled to one:
 // 128 + 40 z, clipped. Lighting and colour cast vary slowly, so they cancel.
@@ -140,6 +154,7 @@ std::vector<int> consistent_matches(const std::vector<cv::Point2f>& p, const std
 
 cv::Mat large_displacement_flow(const cv::Mat& ref, const cv::Mat& img, const FlowOptions& o, FlowReport& rep,
                                 const sim::ProgressFn& progress) {
+  StageClock clock{rep};
   const cv::Mat ref_n = normalised(grey(ref), kNormaliseSigmaPx), img_n = normalised(grey(img), kNormaliseSigmaPx);
   double s = std::clamp(o.match_scale, 0.1, 1.0);
   if (std::min(ref.cols, ref.rows) * s < 256) s = std::min(1.0, 256.0 / std::min(ref.cols, ref.rows));
@@ -153,6 +168,7 @@ cv::Mat large_displacement_flow(const cv::Mat& ref, const cv::Mat& img, const Fl
   cv::Mat d1, d2;
   sift->detectAndCompute(ref_s, cv::noArray(), k1, d1);
   sift->detectAndCompute(img_s, cv::noArray(), k2, d2);
+  clock.lap("features");
   rep.features_ref = static_cast<int>(k1.size());
   rep.features_img = static_cast<int>(k2.size());
   if (k1.size() < size_t(kMinConsistentMatches) || k2.size() < size_t(kMinConsistentMatches))
@@ -170,6 +186,7 @@ cv::Mat large_displacement_flow(const cv::Mat& ref, const cv::Mat& img, const Fl
       q.push_back(k2[m[0].trainIdx].pt);
     }
   rep.matches = static_cast<int>(p.size());
+  clock.lap("matching");
   std::vector<int> keep = consistent_matches(p, q, o.consistency_px);
   rep.consistent_matches = static_cast<int>(keep.size());
   if (static_cast<int>(keep.size()) < kMinConsistentMatches)
@@ -214,6 +231,7 @@ cv::Mat large_displacement_flow(const cv::Mat& ref, const cv::Mat& img, const Fl
         for (int k = 0; k < 2; ++k) (*f)[k] = std::isfinite((*f)[k]) ? std::clamp((*f)[k], lo[k], hi[k]) : 0.5f * (lo[k] + hi[k]);
   }
 
+  clock.lap("consistency filter and interpolation");
   sim::report(progress, "flow", 0.65, "refinement");
   if (s < 0.75) {
     cv::Mat ref_h, img_h;
@@ -225,6 +243,7 @@ cv::Mat large_displacement_flow(const cv::Mat& ref, const cv::Mat& img, const Fl
   }
   cv::Mat flow = resized_flow(flow_s, ref.size());
   dis_refine(ref_n, img_n, flow);
+  clock.lap("DIS refinement");
   // A last variational pass on the colour channels (the paper's energy, at full resolution
   // only): DIS works on grey, the channels carry independent detail.
   sim::report(progress, "flow", 0.9, "variational refinement");
@@ -238,6 +257,7 @@ cv::Mat large_displacement_flow(const cv::Mat& ref, const cv::Mat& img, const Fl
   vr->setFixedPointIterations(3);
   vr->setSorIterations(5);
   for (int c = 0; c < 3; ++c) vr->calc(rc[c], ic[c], flow);
+  clock.lap("variational refinement");
   return flow;
 }
 
@@ -270,6 +290,7 @@ cv::Mat compute_flow_mat(const cv::Mat& ref, const cv::Mat& img, const FlowOptio
   FlowReport rep;
   rep.method = o.method;
   const auto t0 = std::chrono::steady_clock::now();
+  const double c0 = cpu_now();
   cv::Mat flow;
   switch (o.method) {
     case FlowMethod::kDis: flow = dis_flow(ref, img); break;
@@ -277,6 +298,7 @@ cv::Mat compute_flow_mat(const cv::Mat& ref, const cv::Mat& img, const FlowOptio
     case FlowMethod::kLargeDisplacement: flow = large_displacement_flow(ref, img, o, rep, progress); break;
   }
   rep.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  rep.cpu_seconds = cpu_now() - c0;
   sim::report(progress, "flow", 1.0, "done");
   if (report) *report = rep;
   return flow;

@@ -49,7 +49,9 @@ struct FlowOptions {
 
 struct FlowReport {
   FlowMethod method = FlowMethod::kLargeDisplacement;
-  double seconds = 0;
+  double seconds = 0;      // wall clock
+  double cpu_seconds = 0;  // process CPU time, all threads (what machine load does not change)
+  std::vector<std::pair<std::string, double>> stage_cpu_seconds;  // kLargeDisplacement: per stage
   int features_ref = 0, features_img = 0;  // kLargeDisplacement
   int matches = 0, consistent_matches = 0;
   int pyramid_levels = 0;                  // kBrox
