@@ -1,6 +1,7 @@
 // prepare.hpp: the pipeline, stage by stage, each timed into report.json.
 #include "tf/host/prepare.hpp"
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <filesystem>
@@ -61,12 +62,20 @@ sim::Image render_preview(const sim::SheetCorrespondence& sheet, const sim::Prin
     rm.UV.row(i) << (sheet.flat_mm(i, 0) + 0.5 * iw) / iw, (sheet.flat_mm(i, 1) + 0.5 * ih) / ih;
   rm.FUV = sheet.F;
   rm.face_texture = Eigen::VectorXi::Zero(sheet.F.rows());
+  // Clear windows are see-through (alpha 0) over a checkerboard background.
+  std::vector<std::uint8_t> alpha;
+  if (std::find(print.clear.begin(), print.clear.end(), 1) != print.clear.end()) {
+    alpha.resize(print.clear.size());
+    for (size_t i = 0; i < print.clear.size(); ++i) alpha[i] = print.clear[i] ? 0 : 255;
+  }
   rm.textures = {&print.image};
+  rm.texture_alpha = {&alpha};
   sim::RenderOptions o;
   o.width = w;
   o.height = h;
   o.supersample = 2;
   o.background_rgb = {0.93, 0.93, 0.95};
+  o.checker_px = std::max(8, w / 60);
   o.light_dir = {-0.3, -0.6, 1.0};
   o.ambient = 0.35;
   // From the operator's side (-y), 40 degrees above the sheet.
@@ -198,24 +207,14 @@ PrepareResult run_prepare(const PrepareOptions& o, const sim::ProgressFn& progre
     Stopwatch sw(res.stages, "print");
     print = lay_out_print(sheet, model, params, o.print, progress);
     for (const auto& w : print.warnings) res.warnings.push_back(w);
-    write_print_files(print, params, o.print, out("print.png"), out("print.pdf"), out("registration.json"));
-    for (const char* f : {"print.png", "print.pdf", "registration.json"}) wrote(out(f));
-    const sim::InversionReport& r = print.print.report;
-    report["print"] = {{"dpi", print.print.geometry.dpi},
-                       {"width_px", print.print.geometry.width_px},
-                       {"height_px", print.print.geometry.height_px},
-                       {"sheet_width_mm", params.sheet_width_mm},
-                       {"sheet_length_mm", params.sheet_length_mm},
-                       {"mirrored", o.print.mirror},
-                       {"textured", r.textured},
-                       {"tags", print.tags.size()},
-                       {"model_faces", r.model_faces},
-                       {"unreached_faces", r.unreached_faces},
-                       {"unreached_area_mm2", r.unreached_area_mm2},
-                       {"model_area_mm2", r.model_area_mm2},
-                       {"covered_print_area_mm2", r.covered_print_area_mm2},
-                       {"rays", r.rays},
-                       {"inversion_wall_time_s", r.wall_time_s}};
+    PrintFiles files{out("print.png"), out("print.pdf"), out("registration.json"), out("stretch.png"),
+                     o.print.trim_line ? out("trim.svg") : "", out("instructions.pdf"),
+                     fs::path(o.model_path).filename().string()};
+    write_print_files(print, params, o.print, files);
+    for (const std::string* f : {&files.png, &files.pdf, &files.registration, &files.stretch_png, &files.trim_svg,
+                                 &files.instructions})
+      if (!f->empty()) wrote(*f);
+    report["print"] = print_report_json(print, params, o.print);
   }
 
   // 6. Pictures.
@@ -246,7 +245,7 @@ PrepareResult run_prepare(const PrepareOptions& o, const sim::ProgressFn& progre
   report["min_thickness_at_flat_mm"] = {res.min_thickness_flat_mm.x(), res.min_thickness_flat_mm.y()};
   report["min_thickness_at_formed_mm"] = {res.min_thickness_formed_mm.x(), res.min_thickness_formed_mm.y(),
                                           res.min_thickness_formed_mm.z()};
-  report["mirrored"] = o.print.mirror;
+  report["mirrored"] = o.print.mirrored();
   nlohmann::json stages = nlohmann::json::array();
   for (const auto& s : res.stages) stages.push_back({{"stage", s.name}, {"wall_time_s", s.wall_time_s}});
   report["stages"] = stages;

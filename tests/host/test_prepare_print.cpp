@@ -13,6 +13,7 @@
 #include <map>
 #include <regex>
 #include <sstream>
+#include <nlohmann/json.hpp>
 
 #include "tf/host/prepare.hpp"
 #include "tf/host/prepare_print.hpp"
@@ -90,6 +91,14 @@ sim::SheetCorrespondence flat_sheet(const sim::Params& p, double z_mm) {
   return s;
 }
 
+host::PrintFiles files(const std::string& png, const std::string& pdf, const std::string& registration) {
+  host::PrintFiles f;
+  f.png = png;
+  f.pdf = pdf;
+  f.registration = registration;
+  return f;
+}
+
 std::map<int, Eigen::Vector2d> detect(const sim::Image& im) {
   image_u8_t* g = image_u8_create(im.width, im.height);
   for (int y = 0; y < im.height; ++y)
@@ -122,17 +131,20 @@ TEST(PreparePrint, FilesCarryScaleTagsAndMirror) {
   const fs::path d = temp_dir("files");
   const sim::Params params;
   host::PrintLayoutOptions o;
+  EXPECT_TRUE(o.mirrored()) << "the paper's transfer-paper process is the default";
   o.dpi = 150;
+  o.process = host::TransferProcess::kDirect;
   const sim::Mesh m = plate();
   const auto laid = host::lay_out_print(flat_sheet(params, 2.5), m, params, o);
-  host::write_print_files(laid, params, o, (d / "print.png").string(), (d / "print.pdf").string(),
-                          (d / "registration.json").string());
-  o.mirror = true;
-  host::write_print_files(laid, params, o, (d / "mirrored.png").string(), "", (d / "registration-m.json").string());
+  host::write_print_files(laid, params, o,
+                          files((d / "print.png").string(), (d / "print.pdf").string(), (d / "registration.json").string()));
+  o.process = host::TransferProcess::kTransferPaper;
+  host::write_print_files(laid, params, o, files((d / "mirrored.png").string(), "", (d / "registration-m.json").string()));
 
-  // DPI in the file.
+  // DPI and sRGB in the file.
   // pHYs holds whole pixels per metre: within 0.5 px/m = 0.0127 dpi.
   EXPECT_NEAR(sim::read_png_dpi((d / "print.png").string()), 150, 0.013);
+  EXPECT_TRUE(sim::read_png_is_srgb((d / "print.png").string()));
   const sim::Image png = sim::load_image((d / "print.png").string());
   const sim::PrintGeometry& g = laid.print.geometry;
   ASSERT_EQ(png.width, g.width_px);
@@ -153,13 +165,15 @@ TEST(PreparePrint, FilesCarryScaleTagsAndMirror) {
       EXPECT_EQ(p[1], 255 - 20 * i);
     }
 
-  // The mirrored PNG is the exact mirror; registration.json says which one was written.
+  // The transfer-paper PNG is the exact mirror of the direct one; registration.json says
+  // which one was written.
   const sim::Image mir = sim::load_image((d / "mirrored.png").string());
   sim::Image unmirrored = mir;
   sim::mirror_horizontally(unmirrored);
   EXPECT_EQ(unmirrored.rgb, png.rgb);
   EXPECT_NE(mir.rgb, png.rgb);
   EXPECT_NE(slurp(d / "registration-m.json").find("\"mirrored_print\": true"), std::string::npos);
+  EXPECT_NE(slurp(d / "registration.json").find("\"mirrored_print\": false"), std::string::npos);
 
   // Tags: detected in print.png where registration.json says, within one pixel.
   const auto tags = vision::parse_registration_json(slurp(d / "registration.json"), "registration.json");
@@ -171,12 +185,13 @@ TEST(PreparePrint, FilesCarryScaleTagsAndMirror) {
   }
   EXPECT_EQ(found.size(), tags.size());
 
-  // The PDF page is the sheet, in points.
+  // The PDF page is the sheet and its margins, in points.
   const std::string pdf = slurp(d / "print.pdf");
   std::smatch mm;
   ASSERT_TRUE(std::regex_search(pdf, mm, std::regex(R"(/MediaBox\s*\[\s*0\s+0\s+([0-9.]+)\s+([0-9.]+)\s*\])")));
-  EXPECT_NEAR(std::stod(mm[1]), params.sheet_width_mm / 25.4 * 72, 0.01);
-  EXPECT_NEAR(std::stod(mm[2]), params.sheet_length_mm / 25.4 * 72, 0.01);
+  const double margin = sim::PrintPdfLayout{}.margin_mm;
+  EXPECT_NEAR(std::stod(mm[1]), (params.sheet_width_mm + 2 * margin) / 25.4 * 72, 0.01);
+  EXPECT_NEAR(std::stod(mm[2]), (params.sheet_length_mm + 2 * margin) / 25.4 * 72, 0.01);
   fs::remove_all(d);
 }
 
@@ -196,6 +211,95 @@ TEST(PreparePrint, PreviewShowsThePrintOnTheFormedSheet) {
   EXPECT_GT(c[0] + c[1], c[2]) << "centre shows the plate";
   const std::uint8_t* e = &pv.rgb[(100 * 300 + 105) * 3];  // ~88 mm left of the centre: sheet, no plate
   EXPECT_GT(e[2], e[0] + 30) << "beside the plate the blue print background";
+}
+
+TEST(PreparePrint, ClearWindowIsSeeThroughInThePreview) {
+  const sim::Params params;
+  host::PrintLayoutOptions o;
+  o.dpi = 50;
+  o.tags = false;
+  o.marks = false;
+  o.clear_materials = {"plate"};
+  const auto sheet = flat_sheet(params, 2.5);
+  const auto laid = host::lay_out_print(sheet, plate(), params, o);
+  // The whole 80 x 60 mm plate is a clear window, left unprinted.
+  EXPECT_NEAR(laid.print.report.clear_print_area_mm2, 80 * 60, 0.01 * 80 * 60);
+  const nlohmann::json j = host::print_report_json(laid, params, o);
+  EXPECT_NEAR(j["clear_print_area_mm2"].get<double>(), 80 * 60, 0.01 * 80 * 60);
+  // In the preview the window shows the checkerboard behind the sheet: two grey levels within
+  // a few checker squares at the centre, where the unprinted sheet would otherwise be one
+  // shaded white.
+  const int w = 300, h = 200;
+  const sim::Image pv = host::render_preview(sheet, laid.print, w, h);
+  int lo = 255, hi = 0;
+  for (int y = 90; y < 110; ++y)
+    for (int x = 130; x < 170; ++x) {
+      const int v = pv.rgb[(static_cast<size_t>(y) * w + x) * 3];
+      lo = std::min(lo, v);
+      hi = std::max(hi, v);
+    }
+  EXPECT_GT(hi - lo, 40) << "no checkerboard seen through the window";
+  o.clear_materials.clear();
+  const auto opaque = host::lay_out_print(sheet, plate(), params, o);
+  const sim::Image pv2 = host::render_preview(sheet, opaque.print, w, h);
+  EXPECT_NE(pv2.rgb, pv.rgb);
+}
+
+TEST(PreparePrint, TrimLineIsPrintedWhereTheSheetLeavesThePlate) {
+  // A flat sheet on the plate (z = 0.5 mm) with a raised square 40 x 40 mm at 10 mm: the trim
+  // line at 1 mm runs on the square's boundary ramp, printed black on the sheet.
+  sim::Params params;
+  sim::SheetCorrespondence s = flat_sheet(params, 0.5);
+  for (Eigen::Index i = 0; i < s.flat_mm.rows(); ++i) {
+    const Eigen::Vector2d p = s.flat_mm.row(i);
+    if (std::abs(p.x()) <= 30 && std::abs(p.y()) <= 30) s.formed_m(i, 2) = 10e-3;
+  }
+  sim::Mesh m = plate();
+  m.V.col(2).setConstant(0.0);  // the plate (and so the base plate) at z = 0
+  m.V.row(0).z() = 0.0;
+  host::PrintLayoutOptions o;
+  o.dpi = 100;
+  o.tags = false;
+  o.marks = false;
+  o.background_rgb = {1, 1, 1};
+  const auto laid = host::lay_out_print(s, m, params, o);
+  ASSERT_EQ(laid.trim.loops.size(), 1u);
+  EXPECT_DOUBLE_EQ(laid.trim_height_mm, params.sheet_thickness_mm);
+  // Every loop point: formed z at the level, and the print black there.
+  const sim::PrintGeometry& g = laid.print.geometry;
+  for (const Eigen::Vector2d& q : laid.trim.loops[0].flat_mm) {
+    const Eigen::Vector2d px = g.pixel_of_mm(q);
+    const std::uint8_t* c = &laid.print.image.rgb[(static_cast<size_t>(px.y()) * g.width_px + static_cast<size_t>(px.x())) * 3];
+    EXPECT_EQ(c[0] + c[1] + c[2], 0) << q.transpose();
+  }
+  for (const Eigen::Vector3d& q : laid.trim.loops[0].formed_m) EXPECT_NEAR(q.z(), 1e-3, 1e-12);
+}
+
+TEST(PreparePrint, ProcessAndMarginTextSayWhichWayAndWhichSide) {
+  host::PrintLayoutOptions o;
+  const sim::PrintGeometry g = sim::PrintGeometry::for_sheet(240, 260, 300);
+  EXPECT_EQ(host::parse_process("transfer-paper", "--process"), host::TransferProcess::kTransferPaper);
+  EXPECT_EQ(host::parse_process("direct", "--process"), host::TransferProcess::kDirect);
+  try {
+    host::parse_process("inkjet", "--process");
+    FAIL();
+  } catch (const sim::Error& e) {
+    EXPECT_NE(std::string(e.what()).find("--process 'inkjet'"), std::string::npos);
+  }
+  auto joined = [](const host::MarginText& t) {
+    std::string s;
+    for (const auto& l : t.top) s += l + "\n";
+    for (const auto& l : t.bottom) s += l + "\n";
+    return s;
+  };
+  const std::string paper = joined(host::print_margin_text(o, g));
+  EXPECT_NE(paper.find("MIRRORED"), std::string::npos);
+  EXPECT_NE(paper.find("FACE DOWN"), std::string::npos);
+  EXPECT_NE(paper.find("240.0 x 260.0 mm"), std::string::npos);
+  o.process = host::TransferProcess::kDirect;
+  const std::string direct = joined(host::print_margin_text(o, g));
+  EXPECT_NE(direct.find("NOT mirrored"), std::string::npos);
+  EXPECT_EQ(direct.find("FACE DOWN"), std::string::npos);
 }
 
 TEST(PreparePrint, ColoursParseOrNameTheFlag) {
@@ -281,14 +385,22 @@ TEST(Prepare, EndToEndOnATexturedBoxWritesEveryFile) {
   o.preview_width_px = 320;
   o.preview_height_px = 240;
   const host::PrepareResult r = host::run_prepare(o);
-  for (const char* f : {"print.png", "print.pdf", "mold-negative.stl", "mold-positive.stl", "formed.obj", "preview.png",
-                        "thickness.png", "registration.json", "report.json"})
+  for (const char* f : {"print.png", "print.pdf", "instructions.pdf", "mold-negative.stl", "mold-positive.stl",
+                        "formed.obj", "preview.png", "thickness.png", "stretch.png", "trim.svg", "registration.json",
+                        "report.json"})
     EXPECT_TRUE(fs::exists(d / "out" / f)) << f;
   EXPECT_NEAR(sim::read_png_dpi((d / "out" / "print.png").string()), 50, 0.013);
+  EXPECT_TRUE(sim::read_png_is_srgb((d / "out" / "print.png").string()));
   const std::string rep = slurp(d / "out" / "report.json");
   for (const char* key : {"\"stages\"", "\"simulate\"", "\"print\"", "\"min_thickness_mm\"", "\"min_thickness_at_flat_mm\"",
-                          "\"mirrored\": false", "\"warnings\""})
+                          "\"mirrored\": true", "\"process\": \"transfer-paper\"", "\"warnings\"", "\"clear_print_area_mm2\"",
+                          "\"stretch_max_ratio\"", "\"trim_line\"", "\"loops\": 1"})
     EXPECT_NE(rep.find(key), std::string::npos) << key;
+  const nlohmann::json j = nlohmann::json::parse(rep);
+  // The box stretches the sheet: its walls and top are larger than the flat sheet they came from.
+  EXPECT_GT(j["print"]["stretch_max_ratio"].get<double>(), 1.2);
+  // The trim line runs around the 60 x 40 mm box: at least its perimeter on the part.
+  EXPECT_GT(j["print"]["trim_line"]["formed_length_mm"].get<double>(), 2 * (60 + 40) * 0.95);
   // The sheet thins but stays positive, and the minimum lies on the sheet.
   EXPECT_GT(r.min_thickness_mm, 0.0);
   EXPECT_LT(r.min_thickness_mm, 1.0);

@@ -3,6 +3,7 @@
 #include <iostream>
 #include <memory>
 
+#include "print_flags.hpp"
 #include "tf/host/command.hpp"
 #include "tf/host/prepare.hpp"
 #include "tf/host/terminal_progress.hpp"
@@ -14,12 +15,13 @@ struct PrepareArgs {
   tf::host::PrepareOptions o;
   double fit_mm = 0;
   std::string background = "#FFFFFF";
+  tf::host::PrintFlags print;
 };
 
 tf::host::CommandRegistrar reg{
     "prepare",
-    "Run the whole pipeline for MODEL: print.png/.pdf, mold-negative/positive.stl, formed.obj, preview.png, "
-    "thickness.png, registration.json, report.json",
+    "Run the whole pipeline for MODEL: print.png/.pdf, instructions.pdf, mold-negative/positive.stl, formed.obj, "
+    "preview.png, thickness.png, stretch.png, trim.svg, registration.json, report.json",
     [](CLI::App& cmd) -> tf::host::CommandRun {
       auto a = std::make_shared<PrepareArgs>();
       cmd.add_option("MODEL", a->o.model_path, "textured model (mm; OBJ+MTL, glTF, Collada, ...)")->required();
@@ -29,13 +31,14 @@ tf::host::CommandRegistrar reg{
       cmd.add_option("--triangles", a->o.triangles, "sheet triangles for the simulation (default 10000)");
       cmd.add_option("--fit-mm", a->fit_mm, "scale the model so its largest horizontal extent is this many mm");
       cmd.add_option("--up", a->o.up, "model axis that points up: z (default), y, x, -y, ...");
-      cmd.add_flag("--mirror", a->o.print.mirror, "mirror the print for transfer papers printed face down (default: not)");
       cmd.add_option("--background", a->background, "print colour where there is no model, #RRGGBB or R,G,B");
+      tf::host::add_print_flags(cmd, a->print);
       cmd.add_option("--max-wall-time-s", a->o.max_wall_time_s, "simulation wall-time limit (0: none)");
       cmd.add_flag("--vent-holes", a->o.mold.vent_holes, "drill vent holes into the positive mold");
       return [a]() {
         if (a->fit_mm > 0) a->o.fit_mm = a->fit_mm;
         a->o.print.background_rgb = tf::host::parse_colour(a->background, "--background");
+        tf::host::apply_print_flags(a->print, a->o.print);
         tf::host::PrepareResult r;
         {
           tf::host::TerminalProgress bar;

@@ -13,6 +13,7 @@
 #include <tuple>
 
 #include "print/invert_embree.hpp"
+#include "print/sheet_raster.hpp"
 #include "tf/sim/error.hpp"
 #include "tf/sim/forming/forming.hpp"
 #include "tf/sim/print/render.hpp"
@@ -20,8 +21,6 @@
 namespace tf::sim {
 
 namespace {
-
-constexpr int kBandRows = 32;
 
 std::string model_name(const Mesh& m) { return m.source_path.empty() ? std::string("model") : m.source_path; }
 
@@ -42,12 +41,32 @@ void check_sheet(const SheetCorrespondence& s) {
 struct FaceLook {
   std::vector<int> texture;
   std::vector<Eigen::Vector3d> colour;
+  std::vector<char> clear;  // the face's material is a clear window
 };
 
-FaceLook face_looks(const Mesh& m, InversionReport& rep) {
+// Which materials are clear windows; an unknown name is an error that lists the model's.
+std::vector<char> clear_material_flags(const Mesh& m, const std::vector<std::string>& names) {
+  std::vector<char> flag(m.materials.size(), 0);
+  for (const std::string& n : names) {
+    bool found = false;
+    for (size_t i = 0; i < m.materials.size(); ++i)
+      if (m.materials[i].name == n) flag[i] = found = true;
+    if (!found) {
+      std::string have;
+      for (const Material& mat : m.materials) have += (have.empty() ? "'" : ", '") + mat.name + "'";
+      throw Error(model_name(m) + ": --clear-material '" + n + "' is not a material of the model (it has " +
+                  (have.empty() ? std::string("none") : have) + ")");
+    }
+  }
+  return flag;
+}
+
+FaceLook face_looks(const Mesh& m, InversionReport& rep, const std::vector<std::string>& clear_materials = {}) {
   FaceLook look;
   look.texture.assign(m.F.rows(), -1);
   look.colour.assign(m.F.rows(), Eigen::Vector3d(0.8, 0.8, 0.8));
+  look.clear.assign(m.F.rows(), 0);
+  const std::vector<char> clear_mat = clear_material_flags(m, clear_materials);
   const bool has_materials = m.face_material.size() == m.F.rows() && !m.materials.empty();
   int textured = 0;
   for (Eigen::Index f = 0; f < m.F.rows(); ++f) {
@@ -56,6 +75,7 @@ FaceLook face_looks(const Mesh& m, InversionReport& rep) {
     if (mi < 0 || mi >= static_cast<int>(m.materials.size())) continue;
     const Material& mat = m.materials[mi];
     look.colour[f] = mat.diffuse_rgb;
+    look.clear[f] = clear_mat[mi];
     const bool named = !mat.texture_path.empty();
     const bool loaded = mat.texture >= 0 && mat.texture < static_cast<int>(m.textures.size()) &&
                         !m.textures[mat.texture].empty();
@@ -77,13 +97,26 @@ FaceLook face_looks(const Mesh& m, InversionReport& rep) {
   return look;
 }
 
+Eigen::Vector2d uv_at(const Mesh& m, int f, double b1, double b2) {
+  const double b0 = 1.0 - b1 - b2;
+  return b0 * m.UV.row(m.FUV(f, 0)).transpose() + b1 * m.UV.row(m.FUV(f, 1)).transpose() +
+         b2 * m.UV.row(m.FUV(f, 2)).transpose();
+}
+
 Eigen::Vector3d colour_of(const Mesh& m, const FaceLook& look, int f, double b1, double b2) {
   const int t = look.texture[f];
   if (t < 0) return look.colour[f];
-  const double b0 = 1.0 - b1 - b2;
-  const Eigen::Vector2d uv = b0 * m.UV.row(m.FUV(f, 0)).transpose() + b1 * m.UV.row(m.FUV(f, 1)).transpose() +
-                             b2 * m.UV.row(m.FUV(f, 2)).transpose();
+  const Eigen::Vector2d uv = uv_at(m, f, b1, b2);
   return sample_texture(m.textures[t], uv.x(), uv.y());
+}
+
+// A clear window at this point: a clear material, or texture alpha below the threshold.
+bool clear_at(const Mesh& m, const FaceLook& look, int f, double b1, double b2, const InversionOptions& opt) {
+  if (look.clear[f]) return true;
+  const int t = look.texture[f];
+  if (t < 0 || t >= static_cast<int>(opt.texture_alpha.size()) || opt.texture_alpha[t].empty()) return false;
+  const Eigen::Vector2d uv = uv_at(m, f, b1, b2);
+  return sample_texture_alpha(m.textures[t], opt.texture_alpha[t], uv.x(), uv.y()) < opt.clear_alpha_below;
 }
 
 }  // namespace
@@ -191,7 +224,7 @@ PrintImage invert_to_print(const SheetCorrespondence& sheet, const Mesh& model, 
   const PrintGeometry& g = out.geometry;
   InversionReport& rep = out.report;
   rep.model_faces = static_cast<int>(model.F.rows());
-  const FaceLook look = face_looks(model, rep);
+  const FaceLook look = face_looks(model, rep, opt.clear_materials);
   report(progress, "invert", 0.0, "ray scenes");
 
   const size_t npx = static_cast<size_t>(g.width_px) * g.height_px;
@@ -200,6 +233,7 @@ PrintImage invert_to_print(const SheetCorrespondence& sheet, const Mesh& model, 
     out.image.height = g.height_px;
     out.image.rgb.resize(npx * 3);
     out.covered.assign(npx, 0);
+    out.clear.assign(npx, 0);
   } catch (const std::bad_alloc&) {
     throw Error("print: " + std::to_string(g.width_px) + " x " + std::to_string(g.height_px) +
                 " pixels do not fit in memory: lower --dpi");
@@ -223,87 +257,58 @@ PrintImage invert_to_print(const SheetCorrespondence& sheet, const Mesh& model, 
   const Bounds mb = bounds(model.V);
   const Eigen::Vector3d box_lo = mb.min.array() - gap_m, box_hi = mb.max.array() + gap_m;
 
-  // Sheet triangles in pixel coordinates, binned into row bands.
-  const Eigen::Index nsv = sheet.flat_mm.rows();
-  std::vector<Eigen::Vector2d> pv(nsv);
-  for (Eigen::Index i = 0; i < nsv; ++i) pv[i] = g.pixel_of_mm(sheet.flat_mm.row(i).transpose());
-  const int nbands = (g.height_px + kBandRows - 1) / kBandRows;
-  std::vector<std::vector<int>> bands(nbands);
-  for (Eigen::Index f = 0; f < sheet.F.rows(); ++f) {
-    const Eigen::Vector2d &a = pv[sheet.F(f, 0)], &b = pv[sheet.F(f, 1)], &c = pv[sheet.F(f, 2)];
-    const double ymin = std::min({a.y(), b.y(), c.y()}), ymax = std::max({a.y(), b.y(), c.y()});
-    if (!(ymax >= 0 && ymin < g.height_px)) continue;
-    const int b0 = std::max(0, static_cast<int>(std::floor(ymin)) / kBandRows);
-    const int b1 = std::min(nbands - 1, static_cast<int>(std::floor(ymax)) / kBandRows);
-    for (int bi = b0; bi <= b1; ++bi) bands[bi].push_back(static_cast<int>(f));
-  }
-
   std::atomic<long long> rays{0};
-  std::atomic<int> bands_done{0};
   std::vector<std::atomic<char>> hit_face(model.F.rows());
   for (auto& h : hit_face) h.store(0, std::memory_order_relaxed);
-  tbb::parallel_for(0, nbands, [&](int bi) {
-    const int row0 = bi * kBandRows, row1 = std::min(g.height_px, row0 + kBandRows);
-    long long local_rays = 0;
-    for (int f : bands[bi]) {
-      const int i0 = sheet.F(f, 0), i1 = sheet.F(f, 1), i2 = sheet.F(f, 2);
-      const Eigen::Vector2d &a = pv[i0], &b = pv[i1], &c = pv[i2];
-      const double area = (b.x() - a.x()) * (c.y() - a.y()) - (b.y() - a.y()) * (c.x() - a.x());
-      if (std::abs(area) < 1e-12) continue;
-      const double inv_area = 1.0 / area;
-      const int x0 = std::max(0, static_cast<int>(std::floor(std::min({a.x(), b.x(), c.x()}))));
-      const int x1 = std::min(g.width_px - 1, static_cast<int>(std::ceil(std::max({a.x(), b.x(), c.x()}))));
-      const int y0 = std::max(row0, static_cast<int>(std::floor(std::min({a.y(), b.y(), c.y()}))));
-      const int y1 = std::min(row1 - 1, static_cast<int>(std::ceil(std::max({a.y(), b.y(), c.y()}))));
-      const Eigen::Vector3d P0 = sheet.formed_m.row(i0), P1 = sheet.formed_m.row(i1), P2 = sheet.formed_m.row(i2);
-      const Eigen::Vector3d N0 = N.row(i0), N1 = N.row(i1), N2 = N.row(i2);
-      const Eigen::Vector3d tlo = P0.cwiseMin(P1).cwiseMin(P2), thi = P0.cwiseMax(P1).cwiseMax(P2);
-      if ((tlo.array() > box_hi.array()).any() || (thi.array() < box_lo.array()).any()) continue;
-      // How deep a point of this sheet triangle can lie inside the model: a triangle spanning
-      // a convex edge cuts the corner by at most its own size.
-      const double reach_m = std::max({gap_m, (P1 - P0).norm(), (P2 - P1).norm(), (P0 - P2).norm()});
-      for (int y = y0; y <= y1; ++y) {
-        const double py = y + 0.5;
-        for (int x = x0; x <= x1; ++x) {
-          const size_t idx = static_cast<size_t>(y) * g.width_px + x;
-          if (out.covered[idx]) continue;  // a pixel on a shared edge: done by the neighbour
-          const double px = x + 0.5;
-          const double l0 = ((b.x() - px) * (c.y() - py) - (b.y() - py) * (c.x() - px)) * inv_area;
-          const double l1 = ((c.x() - px) * (a.y() - py) - (c.y() - py) * (a.x() - px)) * inv_area;
-          const double l2 = 1.0 - l0 - l1;
-          if (l0 < -1e-9 || l1 < -1e-9 || l2 < -1e-9) continue;
-          const Eigen::Vector3d p = l0 * P0 + l1 * P1 + l2 * P2;
-          Eigen::Vector3d n = l0 * N0 + l1 * N1 + l2 * N2;
-          const double nn = n.norm();
-          if (nn < 1e-12) continue;
-          n /= nn;
-          if ((p.array() > box_hi.array()).any() || (p.array() < box_lo.array()).any()) continue;
+  detail::for_each_sheet_pixel(
+      sheet.F, sheet.flat_mm, g,
+      [&](int f) {
+        const Eigen::Vector3d P0 = sheet.formed_m.row(sheet.F(f, 0)), P1 = sheet.formed_m.row(sheet.F(f, 1)),
+                              P2 = sheet.formed_m.row(sheet.F(f, 2));
+        const Eigen::Vector3d tlo = P0.cwiseMin(P1).cwiseMin(P2), thi = P0.cwiseMax(P1).cwiseMax(P2);
+        return !((tlo.array() > box_hi.array()).any() || (thi.array() < box_lo.array()).any());
+      },
+      [&](int f, int x, int y, double l0, double l1, double l2) {
+        const int i0 = sheet.F(f, 0), i1 = sheet.F(f, 1), i2 = sheet.F(f, 2);
+        const Eigen::Vector3d P0 = sheet.formed_m.row(i0), P1 = sheet.formed_m.row(i1), P2 = sheet.formed_m.row(i2);
+        const Eigen::Vector3d p = l0 * P0 + l1 * P1 + l2 * P2;
+        Eigen::Vector3d n = l0 * N.row(i0).transpose() + l1 * N.row(i1).transpose() + l2 * N.row(i2).transpose();
+        const double nn = n.norm();
+        if (nn < 1e-12) return false;
+        n /= nn;
+        if ((p.array() > box_hi.array()).any() || (p.array() < box_lo.array()).any()) return false;
+        // How deep a point of this sheet triangle can lie inside the model: a triangle spanning
+        // a convex edge cuts the corner by at most its own size.
+        const double reach_m = std::max({gap_m, (P1 - P0).norm(), (P2 - P1).norm(), (P0 - P2).norm()});
+        long long local_rays = 1;
+        auto h = model_scene.intersect(p + gap_m * n, -n, 2 * gap_m);
+        // A miss, or a hit from inside the model (a face seen from behind), means the sheet
+        // point lies deeper inside the model than max_gap: a coarse sheet triangle that
+        // spans a convex edge cuts the corner, where the real sheet wraps around it. The
+        // point then belongs to the surface the sheet's normal leaves the model through
+        // (a face seen from behind along +n). A point outside the model (the sheet bridging
+        // a concavity, lying on the platform) finds no such face and stays background.
+        if (h.face < 0 || model_normal.row(h.face).dot(n) < 0) {
+          const auto out_hit = model_scene.intersect(p, n, reach_m);
           ++local_rays;
-          auto h = model_scene.intersect(p + gap_m * n, -n, 2 * gap_m);
-          // A miss, or a hit from inside the model (a face seen from behind), means the sheet
-          // point lies deeper inside the model than max_gap: a coarse sheet triangle that
-          // spans a convex edge cuts the corner, where the real sheet wraps around it. The
-          // point then belongs to the surface the sheet's normal leaves the model through
-          // (a face seen from behind along +n). A point outside the model (the sheet bridging
-          // a concavity, lying on the platform) finds no such face and stays background.
-          if (h.face < 0 || model_normal.row(h.face).dot(n) < 0) {
-            const auto out = model_scene.intersect(p, n, reach_m);
-            ++local_rays;
-            h = out.face >= 0 && model_normal.row(out.face).dot(n) > 0 ? out : detail::TriangleScene::Hit{};
-          }
-          if (h.face < 0) continue;
-          const Eigen::Vector3d rgb = colour_of(model, look, h.face, h.b1, h.b2);
-          for (int k = 0; k < 3; ++k)
-            out.image.rgb[3 * idx + k] = static_cast<std::uint8_t>(std::lround(std::clamp(rgb(k), 0.0, 1.0) * 255.0));
-          out.covered[idx] = 1;
-          hit_face[h.face].store(1, std::memory_order_relaxed);
+          h = out_hit.face >= 0 && model_normal.row(out_hit.face).dot(n) > 0 ? out_hit : detail::TriangleScene::Hit{};
         }
-      }
-    }
-    rays += local_rays;
-    const int done = ++bands_done;
-    if (done % 16 == 0) report(progress, "invert", 0.9 * done / nbands, "print pixels");
-  });
+        rays.fetch_add(local_rays, std::memory_order_relaxed);
+        if (h.face < 0) return false;
+        const size_t idx = static_cast<size_t>(y) * g.width_px + x;
+        const bool clear = clear_at(model, look, h.face, h.b1, h.b2, opt);
+        // Unprinted: white in the image, no toner on the paper.
+        const Eigen::Vector3d rgb = clear ? Eigen::Vector3d(1, 1, 1) : colour_of(model, look, h.face, h.b1, h.b2);
+        out.clear[idx] = clear ? 1 : 0;
+        for (int k = 0; k < 3; ++k)
+          out.image.rgb[3 * idx + k] = static_cast<std::uint8_t>(std::lround(std::clamp(rgb(k), 0.0, 1.0) * 255.0));
+        out.covered[idx] = 1;
+        hit_face[h.face].store(1, std::memory_order_relaxed);
+        return true;
+      },
+      [&](int done, int total) {
+        if (done % 16 == 0) report(progress, "invert", 0.9 * done / total, "print pixels");
+      });
   rep.rays = rays.load();
 
   // Which model faces the sheet reaches: a ray from each face's centre along its outward normal
@@ -326,14 +331,17 @@ PrintImage invert_to_print(const SheetCorrespondence& sheet, const Mesh& model, 
     rep.model_area_mm2 += face_area[f];
     if (rep.face_reached[f]) {
       ++rep.reached_faces;
+      if (look.clear[f]) rep.clear_model_area_mm2 += face_area[f];
     } else {
       ++rep.unreached_faces;
       rep.unreached_area_mm2 += face_area[f];
     }
   }
-  size_t covered = 0;
+  size_t covered = 0, clear = 0;
   for (auto c : out.covered) covered += c;
+  for (auto c : out.clear) clear += c;
   rep.covered_print_area_mm2 = covered * g.pixel_mm() * g.pixel_mm();
+  rep.clear_print_area_mm2 = clear * g.pixel_mm() * g.pixel_mm();
   if (rep.reached_faces == 0 || covered == 0)
     throw Error(model_name(model) + ": the formed sheet lies on none of the model's surface (within " +
                 std::to_string(opt.max_gap_mm) + " mm): the sheet cannot reach this model; check that the formed sheet "

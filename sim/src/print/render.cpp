@@ -55,8 +55,10 @@ struct ScreenVertex {
 
 }  // namespace
 
-Eigen::Vector3d sample_texture(const Image& im, double u, double v) {
-  if (im.empty()) return {0.0, 0.0, 0.0};
+namespace {
+// Bilinear weights of the four texels around UV (wrapped), handed to `texel(index, weight)`.
+template <typename F>
+void bilinear_texels(const Image& im, double u, double v, F&& texel) {
   u -= std::floor(u);
   v -= std::floor(v);
   const double x = u * im.width - 0.5;
@@ -66,14 +68,27 @@ Eigen::Vector3d sample_texture(const Image& im, double u, double v) {
   auto wrap = [](int i, int n) { return ((i % n) + n) % n; };
   const int xa = wrap(static_cast<int>(fx0), im.width), xb = wrap(static_cast<int>(fx0) + 1, im.width);
   const int ya = wrap(static_cast<int>(fy0), im.height), yb = wrap(static_cast<int>(fy0) + 1, im.height);
-  const std::uint8_t* p00 = &im.rgb[(static_cast<size_t>(ya) * im.width + xa) * 3];
-  const std::uint8_t* p10 = &im.rgb[(static_cast<size_t>(ya) * im.width + xb) * 3];
-  const std::uint8_t* p01 = &im.rgb[(static_cast<size_t>(yb) * im.width + xa) * 3];
-  const std::uint8_t* p11 = &im.rgb[(static_cast<size_t>(yb) * im.width + xb) * 3];
-  Eigen::Vector3d c;
-  for (int k = 0; k < 3; ++k)
-    c(k) = ((1 - fy) * ((1 - fx) * p00[k] + fx * p10[k]) + fy * ((1 - fx) * p01[k] + fx * p11[k])) / 255.0;
-  return c;
+  texel(static_cast<size_t>(ya) * im.width + xa, (1 - fy) * (1 - fx));
+  texel(static_cast<size_t>(ya) * im.width + xb, (1 - fy) * fx);
+  texel(static_cast<size_t>(yb) * im.width + xa, fy * (1 - fx));
+  texel(static_cast<size_t>(yb) * im.width + xb, fy * fx);
+}
+}  // namespace
+
+Eigen::Vector3d sample_texture(const Image& im, double u, double v) {
+  if (im.empty()) return {0.0, 0.0, 0.0};
+  Eigen::Vector3d c = Eigen::Vector3d::Zero();
+  bilinear_texels(im, u, v, [&](size_t i, double w) {
+    for (int k = 0; k < 3; ++k) c(k) += w * im.rgb[3 * i + k];
+  });
+  return c / 255.0;
+}
+
+double sample_texture_alpha(const Image& im, const std::vector<std::uint8_t>& alpha, double u, double v) {
+  if (im.empty() || alpha.size() != static_cast<size_t>(im.width) * im.height) return 1.0;
+  double a = 0;
+  bilinear_texels(im, u, v, [&](size_t i, double w) { a += w * alpha[i]; });
+  return a / 255.0;
 }
 
 Camera frame_bounds(const Bounds& b, const Eigen::Vector3d& view_dir, const Eigen::Vector3d& up,
@@ -202,8 +217,13 @@ RenderResult render(const RenderMesh& mesh, const RenderOptions& o) {
   std::vector<float> zbuf(static_cast<size_t>(W) * H, std::numeric_limits<float>::infinity());
   std::vector<int> fbuf(static_cast<size_t>(W) * H, -1);
   std::vector<float> cbuf(static_cast<size_t>(W) * H * 3);
-  for (size_t i = 0; i < static_cast<size_t>(W) * H; ++i)
-    for (int k = 0; k < 3; ++k) cbuf[3 * i + k] = static_cast<float>(o.background_rgb(k));
+  const int checker = o.checker_px * s;
+  for (int y = 0; y < H; ++y)
+    for (int x = 0; x < W; ++x) {
+      const size_t i = static_cast<size_t>(y) * W + x;
+      const bool dark = checker > 0 && ((x / checker) + (y / checker)) % 2 == 1;
+      for (int k = 0; k < 3; ++k) cbuf[3 * i + k] = static_cast<float>(dark ? 0.72 * o.background_rgb(k) : o.background_rgb(k));
+    }
 
   tbb::parallel_for(0, nbands, [&](int bi) {
     const int row0 = bi * kBandRows, row1 = std::min(H, row0 + kBandRows);
@@ -222,6 +242,9 @@ RenderResult render(const RenderMesh& mesh, const RenderOptions& o) {
       const bool textured = tex >= 0 && tex < static_cast<int>(mesh.textures.size()) &&
                             mesh.textures[tex] && mesh.FUV.rows() == nf && mesh.FUV(f, 0) >= 0 &&
                             mesh.FUV(f, 1) >= 0 && mesh.FUV(f, 2) >= 0;
+      const std::vector<std::uint8_t>* alpha =
+          textured && tex < static_cast<int>(mesh.texture_alpha.size()) ? mesh.texture_alpha[tex] : nullptr;
+      const bool alpha_test = alpha && !alpha->empty();
       const bool per_vertex = !textured && mesh.vertex_rgb.rows() == nv;
       Eigen::Vector3d flat_rgb = mesh.base_rgb;
       if (!textured && !per_vertex && mesh.face_rgb.rows() == nf) flat_rgb = mesh.face_rgb.row(f).transpose();
@@ -250,13 +273,16 @@ RenderResult render(const RenderMesh& mesh, const RenderOptions& o) {
           }
           const size_t idx = static_cast<size_t>(y) * W + x;
           if (!(z < zbuf[idx])) continue;
+          Eigen::Vector2d uv(0, 0);
+          if (textured) {
+            uv = l0 * mesh.UV.row(mesh.FUV(f, 0)).transpose() + l1 * mesh.UV.row(mesh.FUV(f, 1)).transpose() +
+                 l2 * mesh.UV.row(mesh.FUV(f, 2)).transpose();
+            if (alpha_test && sample_texture_alpha(*mesh.textures[tex], *alpha, uv.x(), uv.y()) < 0.5) continue;
+          }
           zbuf[idx] = static_cast<float>(z);
           fbuf[idx] = f;
           Eigen::Vector3d rgb;
           if (textured) {
-            const Eigen::Vector2d uv = l0 * mesh.UV.row(mesh.FUV(f, 0)).transpose() +
-                                       l1 * mesh.UV.row(mesh.FUV(f, 1)).transpose() +
-                                       l2 * mesh.UV.row(mesh.FUV(f, 2)).transpose();
             rgb = sample_texture(*mesh.textures[tex], uv.x(), uv.y());
           } else if (per_vertex) {
             rgb = l0 * mesh.vertex_rgb.row(i0).transpose() + l1 * mesh.vertex_rgb.row(i1).transpose() +

@@ -50,7 +50,8 @@ struct PrepareResult {
 PrepareResult run_prepare(const PrepareOptions& options, const sim::ProgressFn& progress = {});
 
 // The preview: the formed sheet seen from the operator's side, above, with the print (the
-// unmirrored image) mapped through the deformation.
+// unmirrored image) mapped through the deformation; clear windows see-through over a
+// checkerboard background.
 sim::Image render_preview(const sim::SheetCorrespondence& sheet, const sim::PrintImage& print, int width_px,
                           int height_px);
 

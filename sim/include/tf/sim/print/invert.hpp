@@ -12,6 +12,7 @@
 // docs/print-image.md says why rays start on the sheet and how the model faces the sheet
 // never reaches are found (rays from the model along its outward normal).
 #include <Eigen/Core>
+#include <cstdint>
 #include <string>
 #include <vector>
 
@@ -60,6 +61,13 @@ struct InversionOptions {
   // bridging sheet no longer carries the texture where the model has it.
   double max_gap_mm = 2.0;
   Eigen::Vector3d background_rgb{1, 1, 1};
+  // Clear windows (paper figure 12): model surface that must stay unprinted, so that a
+  // transparent sheet stays clear there (laser toner has no white: unprinted is clear). Faces
+  // of the materials named here, and texels whose alpha is below clear_alpha_below.
+  std::vector<std::string> clear_materials;
+  double clear_alpha_below = 0.5;
+  // Per model texture (Mesh::textures) its alpha channel or empty: load_texture_alpha(model).
+  std::vector<std::vector<std::uint8_t>> texture_alpha;
 };
 
 struct InversionReport {
@@ -68,7 +76,9 @@ struct InversionReport {
   int unreached_faces = 0;             // undercuts, underside, areas the sheet bridges
   double model_area_mm2 = 0;
   double unreached_area_mm2 = 0;
-  double covered_print_area_mm2 = 0;   // print area that shows the model
+  double covered_print_area_mm2 = 0;   // print area that shows the model (clear windows included)
+  double clear_print_area_mm2 = 0;     // of it, clear windows: left unprinted
+  double clear_model_area_mm2 = 0;     // model faces of a clear material the sheet reaches
   long long rays = 0;
   bool textured = false;               // false: material colours were printed
   std::vector<std::string> warnings;
@@ -80,11 +90,13 @@ struct PrintImage {
   PrintGeometry geometry;
   Image image;                        // unmirrored, the sheet seen from above
   std::vector<std::uint8_t> covered;  // per pixel, 1 where it shows the model
+  std::vector<std::uint8_t> clear;    // per pixel, 1 where the model is a clear window: the
+                                      // pixel is covered but unprinted (white, no toner)
   InversionReport report;
 };
 
 // Throws tf::sim::Error (naming model.source_path) for an empty or inconsistent sheet, a
-// model without faces, a sheet that reaches none of the model's surface, or a print too
+// model without faces, a clear material the model does not have (the message lists its materials), a sheet that reaches none of the model's surface, or a print too
 // large to allocate. Untextured models print their material colours (with a warning);
 // textures that are missing on a textured material are an error.
 PrintImage invert_to_print(const SheetCorrespondence& sheet, const Mesh& model, double sheet_width_mm,

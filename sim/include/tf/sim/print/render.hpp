@@ -8,6 +8,7 @@
 // outside the object).
 #include <Eigen/Core>
 #include <Eigen/Geometry>
+#include <cstdint>
 #include <vector>
 
 #include "tf/sim/mesh/mesh.hpp"
@@ -17,6 +18,9 @@ namespace tf::sim {
 // Bilinear texture lookup at UV (u right, v up, wrapped: textures repeat), colour in [0,1]^3,
 // texel centres at (i + 0.5) / width. The one sampler the renderer and the print image use.
 Eigen::Vector3d sample_texture(const Image& image, double u, double v);
+// The same bilinear lookup of an alpha channel that goes with `image` (width * height, 255
+// opaque), in [0,1]; 1 when `alpha` is empty or does not match the image.
+double sample_texture_alpha(const Image& image, const std::vector<std::uint8_t>& alpha, double u, double v);
 
 struct Camera {
   bool perspective = true;
@@ -32,7 +36,8 @@ struct Camera {
 Camera frame_bounds(const Bounds& b, const Eigen::Vector3d& view_dir, const Eigen::Vector3d& up,
                     bool perspective, double aspect, double fov_y_deg = 35.0);
 
-// What to draw. Exactly one colour source is used per face, in this order: the face's texture
+// What to draw. A texture with an alpha channel (texture_alpha) cuts the surface away where its
+// alpha is below one half (alpha test: what lies behind shows through). Exactly one colour source is used per face, in this order: the face's texture
 // (face_texture >= 0 and the face has UVs), vertex_rgb, face_rgb, base_rgb.
 struct RenderMesh {
   Vertices V;                                      // positions, any unit (the camera's)
@@ -43,6 +48,8 @@ struct RenderMesh {
   Faces FUV;                                       // empty or one row per face; -1 rows: no UVs
   Eigen::VectorXi face_texture;                    // empty or per face: index into textures, -1 none
   std::vector<const Image*> textures;              // not owned; must outlive render()
+  std::vector<const std::vector<std::uint8_t>*> texture_alpha;  // empty, or per texture: null or
+                                                   // its alpha channel (not owned)
   Eigen::Vector3d base_rgb{0.8, 0.8, 0.8};
 };
 
@@ -61,6 +68,8 @@ struct RenderOptions {
   bool cull_back_faces = false;                    // false: both sides drawn (open sheets)
   bool smooth_normals = true;                      // shade with area-weighted vertex normals
   int supersample = 1;                             // n x n samples per pixel, box-filtered
+  int checker_px = 0;                              // > 0: the background is a light grey checkerboard
+                                                   // of squares this many pixels wide (see-through regions)
 };
 
 // Per-pixel depth and face ids come with the picture for callers that need them.
