@@ -75,7 +75,7 @@ sim::Image render_preview(const sim::SheetCorrespondence& sheet, const sim::Prin
   o.height = h;
   o.supersample = 2;
   o.background_rgb = {0.93, 0.93, 0.95};
-  o.checker_px = std::max(8, w / 60);
+  if (!alpha.empty()) o.checker_px = std::max(8, w / 60);
   o.light_dir = {-0.3, -0.6, 1.0};
   o.ambient = 0.35;
   // From the operator's side (-y), 40 degrees above the sheet.

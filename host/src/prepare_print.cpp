@@ -263,8 +263,11 @@ std::vector<std::string> instruction_lines(const LaidOutPrint& p, const sim::Par
   line("   (tag36h11, ", p.tags.size(), " tags, ids counter-clockwise) sits at the sheet's front LEFT corner after transfer.");
   line("5. Clamp the sheet (toner side up) in the frame, heat and form with the mold: see the machine's console.");
   if (!p.trim.loops.empty())
-    line("6. Trim along the thin black line (", p.trim_height_mm, " mm above the base plate, ", p.trim.flat_length_mm,
-         " mm long on the flat sheet, ", p.trim.formed_length_mm, " mm on the part); trim.svg has its path.");
+  {
+    line("6. Trim along the thin black line, ", p.trim_height_mm, " mm above the base plate (", p.trim.flat_length_mm,
+         " mm long on the flat sheet,");
+    line("   ", p.trim.formed_length_mm, " mm on the part); trim.svg has its path for a cutter.");
+  }
   else
     line("6. No trim line was found: trim the part by hand at its base.");
   line("");

@@ -300,6 +300,16 @@ TEST(PreparePrint, ProcessAndMarginTextSayWhichWayAndWhichSide) {
   const std::string direct = joined(host::print_margin_text(o, g));
   EXPECT_NE(direct.find("NOT mirrored"), std::string::npos);
   EXPECT_EQ(direct.find("FACE DOWN"), std::string::npos);
+
+  // The instruction sheet says the same, with the sheet size and where tag 0 is.
+  const sim::Params params;
+  host::PrintLayoutOptions po;
+  po.dpi = 50;
+  const auto laid = host::lay_out_print(flat_sheet(params, 2.5), plate(), params, po);
+  std::string sheet;
+  for (const auto& l : host::instruction_lines(laid, params, po, "plate.obj")) sheet += l + "\n";
+  for (const char* key : {"plate.obj", "240.0 x 260.0 mm", "MIRRORED", "printed side DOWN", "100 %", "tag 0", "front LEFT"})
+    EXPECT_NE(sheet.find(key), std::string::npos) << key << "\n" << sheet;
 }
 
 TEST(PreparePrint, ColoursParseOrNameTheFlag) {

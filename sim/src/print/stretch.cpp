@@ -66,12 +66,17 @@ Image render_stretch_map(const StretchMap& map, int width_px) {
   const int sh = std::max(16, static_cast<int>(std::lround(sw * double(g.height_px) / g.width_px)));
   const int legend_w = 190, pad = 20;
   const int W = sw + 2 * pad + legend_w, H = std::max(sh + 2 * pad, 320);
-  cv::Mat img(H, W, CV_8UC3, cv::Scalar(255, 255, 255));
+  Image out;
+  out.width = W;
+  out.height = H;
+  out.rgb.assign(static_cast<size_t>(W) * H * 3, 255);
+  cv::Mat img(H, W, CV_8UC3, out.rgb.data());  // draws straight into `out`, in RGB order
   const double top = std::max(1.01, map.max_ratio);
   cv::Mat levels(256, 1, CV_8UC1);
   for (int i = 0; i < 256; ++i) levels.at<unsigned char>(i) = static_cast<unsigned char>(i);
   cv::Mat lut;
   cv::applyColorMap(levels, lut, cv::COLORMAP_TURBO);
+  cv::cvtColor(lut, lut, cv::COLOR_BGR2RGB);
   auto colour = [&](double r) {
     const int i = std::clamp(static_cast<int>((r - 1.0) / (top - 1.0) * 255.0 + 0.5), 0, 255);
     return lut.at<cv::Vec3b>(i);
@@ -86,7 +91,7 @@ Image render_stretch_map(const StretchMap& map, int width_px) {
   }
   cv::rectangle(img, {pad - 1, pad - 1}, {pad + sw, pad + sh}, cv::Scalar(0, 0, 0));
   // Legend: ratio 1 at the bottom up to the largest ratio at the top, five labels.
-  const int bx = sw + 2 * pad + 10, by0 = 40, by1 = H - 50, bw = 30;
+  const int bx = sw + 2 * pad + 10, by0 = 55, by1 = H - 50, bw = 30;
   for (int y = by0; y <= by1; ++y) {
     const double r = top - (y - by0) / double(by1 - by0) * (top - 1.0);
     const cv::Vec3b c = colour(r);
@@ -105,18 +110,6 @@ Image render_stretch_map(const StretchMap& map, int width_px) {
   cv::putText(img, "formed / flat", {bx - 5, 33}, cv::FONT_HERSHEY_SIMPLEX, 0.42, cv::Scalar(0, 0, 0), 1, cv::LINE_AA);
   cv::putText(img, "grey: no sheet", {bx - 5, H - 25}, cv::FONT_HERSHEY_SIMPLEX, 0.42, cv::Scalar(0, 0, 0), 1,
               cv::LINE_AA);
-  Image out;
-  out.width = W;
-  out.height = H;
-  out.rgb.resize(static_cast<size_t>(W) * H * 3);
-  for (int y = 0; y < H; ++y)
-    for (int x = 0; x < W; ++x) {
-      const cv::Vec3b c = img.at<cv::Vec3b>(y, x);  // BGR
-      std::uint8_t* p = &out.rgb[(static_cast<size_t>(y) * W + x) * 3];
-      p[0] = c[2];
-      p[1] = c[1];
-      p[2] = c[0];
-    }
   return out;
 }
 
