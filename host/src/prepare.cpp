@@ -1,20 +1,26 @@
 // prepare.hpp: the pipeline, stage by stage, each timed into report.json.
 #include "tf/host/prepare.hpp"
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <map>
+#include <sstream>
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
 
 #include "tf/host/prepare_placement.hpp"
 #include "tf/sim/error.hpp"
+#include "tf/sim/forming/formability.hpp"
 #include "tf/sim/forming/forming.hpp"
 #include "tf/sim/forming/forming_output.hpp"
+#include "tf/sim/mesh/close_surface.hpp"
 #include "tf/sim/mesh/image_io.hpp"
 #include "tf/sim/mesh/mesh_io.hpp"
 #include "tf/sim/mesh/mesh_validate.hpp"
 #include "tf/sim/mesh/placement.hpp"
+#include "tf/sim/mold/mold.hpp"
 #include "tf/sim/print/render.hpp"
 #include "tf/sim/forming/thickness_map.hpp"
 
@@ -46,9 +52,89 @@ void check_textures(const sim::Mesh& m) {
                        ": put the image next to the model or fix the path in its material file");
 }
 
+nlohmann::json findings_json(const sim::FormabilityReport& f) {
+  nlohmann::json list = nlohmann::json::array();
+  for (const sim::FormabilityFinding& x : f.findings) {
+    nlohmann::json j = {{"kind", x.kind}, {"blocking", x.blocking}, {"message", x.message}, {"value", x.value}};
+    if (x.area_mm2 > 0) j["area_mm2"] = x.area_mm2;
+    if (!x.faces.empty()) j["sheet_faces"] = x.faces.size();
+    if (x.has_position) {
+      j["at_mm"] = {x.at_mm.x(), x.at_mm.y(), x.at_mm.z()};
+      j["at_flat_mm"] = {x.flat_mm.x(), x.flat_mm.y()};
+    }
+    list.push_back(std::move(j));
+  }
+  return {{"formable", f.formable()},
+          {"height_mm", f.height_mm},
+          {"chamber_depth_mm", f.chamber_depth_mm},
+          {"depth_ratio", f.depth_ratio},
+          {"areal_draw_ratio", f.areal_draw_ratio},
+          {"mean_wall_mm", f.expected_mean_wall_mm},
+          {"min_wall_mm", f.min_wall_mm},
+          {"simulated", f.simulated},
+          {"thinnest_wall_mm", f.thinnest_wall_mm},
+          {"thinnest_at_mm", {f.thinnest_at_mm.x(), f.thinnest_at_mm.y(), f.thinnest_at_mm.z()}},
+          {"thinnest_at_flat_mm", {f.thinnest_flat_mm.x(), f.thinnest_flat_mm.y()}},
+          {"thickest_outside_webs_and_folds_mm", f.thickest_outside_mm},
+          {"web_faces", f.web_faces},
+          {"fold_faces", f.fold_faces},
+          {"thickened_faces", f.thickened_faces},
+          {"findings", list}};
+}
+
+// The marks on the thickness map: one per listed finding of the formed sheet.
+std::vector<sim::ThicknessMark> thickness_marks(const sim::FormabilityReport& f) {
+  std::vector<sim::ThicknessMark> marks;
+  std::map<std::string, int> numbers;
+  for (const sim::FormabilityFinding& x : f.findings) {
+    if (x.faces.empty()) continue;
+    sim::ThicknessMark m;
+    m.faces = x.faces;
+    m.rgb = x.kind == "web" ? Eigen::Vector3d(1, 0, 1) : x.kind == "fold" ? Eigen::Vector3d(1, 0.5, 0)
+          : x.kind == "thin_wall" ? Eigen::Vector3d(1, 1, 1) : Eigen::Vector3d(0.3, 0.3, 0.3);
+    m.label = x.kind + " " + std::to_string(++numbers[x.kind]);
+    marks.push_back(std::move(m));
+  }
+  return marks;
+}
+
+// An undercut finding from the mold's undercut report (the sheet, coming from above, cannot
+// reach those faces: the part will not show them, and it may lock on the mold).
+void add_undercut_finding(const sim::Mesh& placed, sim::FormabilityReport& f) {
+  const sim::UndercutReport u = sim::find_undercuts(placed);
+  if (u.undercut_faces == 0) return;
+  sim::FormabilityFinding x;
+  x.kind = "undercut";
+  x.blocking = false;
+  x.value = u.undercut_area_mm2;
+  Eigen::Vector3d c = Eigen::Vector3d::Zero();
+  double w = 0;
+  for (int face : u.faces) {
+    const Eigen::Vector3d a = placed.V.row(placed.F(face, 0)), b = placed.V.row(placed.F(face, 1)),
+                          d = placed.V.row(placed.F(face, 2));
+    const double area = 0.5 * (b - a).cross(d - a).norm();
+    c += area * (a + b + d) / 3.0;
+    w += area;
+  }
+  if (w > 0) {
+    x.at_mm = c / w * 1e3;
+    x.has_position = true;
+  }
+  std::ostringstream m;
+  m.setf(std::ios::fixed);
+  m.precision(1);
+  m << "undercuts: " << u.undercut_faces << " model faces, " << u.undercut_area_mm2 << " mm² (" << u.facing_down_area_mm2
+    << " mm² facing down, " << u.occluded_area_mm2 << " mm² under overhangs), centred at (" << x.at_mm.x() << ", "
+    << x.at_mm.y() << ", " << x.at_mm.z()
+    << ") mm: the sheet cannot reach them, the part will not show them and may lock on the mold";
+  x.message = m.str();
+  f.findings.push_back(std::move(x));
+}
+
 }  // namespace
 
-sim::Image render_preview(const sim::SheetCorrespondence& sheet, const sim::PrintImage& print, int w, int h) {
+sim::Image render_preview(const sim::SheetCorrespondence& sheet, const sim::PrintImage& print, int w, int h,
+                          const std::vector<int>& marked_faces) {
   sim::RenderMesh rm;
   rm.V = sheet.formed_m;
   rm.F = sheet.F;
@@ -62,6 +148,14 @@ sim::Image render_preview(const sim::SheetCorrespondence& sheet, const sim::Prin
   rm.FUV = sheet.F;
   rm.face_texture = Eigen::VectorXi::Zero(sheet.F.rows());
   rm.textures = {&print.image};
+  if (!marked_faces.empty()) {
+    rm.face_rgb = Eigen::MatrixXd::Zero(sheet.F.rows(), 3);
+    for (int f : marked_faces) {
+      if (f < 0 || f >= sheet.F.rows()) continue;
+      rm.face_texture(f) = -1;
+      rm.face_rgb.row(f) << 1.0, 0.0, 1.0;
+    }
+  }
   sim::RenderOptions o;
   o.width = w;
   o.height = h;
@@ -97,6 +191,33 @@ PrepareResult run_prepare(const PrepareOptions& o, const sim::ProgressFn& progre
   nlohmann::json report;
   report["model"] = o.model_path;
 
+  // report.json last, from whatever stage the run got to; the formability findings become
+  // warnings on the way.
+  const auto finish = [&]() -> PrepareResult {
+    res.formable = res.formability.formable();
+    for (const sim::FormabilityFinding& f : res.formability.findings)
+      if (!f.message.empty())
+        res.warnings.push_back(std::string(f.blocking ? "cannot form as modelled: " : "formability: ") + f.message);
+    report["formability"] = findings_json(res.formability);
+    report["surface_kind"] = res.surface_kind;
+    nlohmann::json stages = nlohmann::json::array();
+    for (const auto& st : res.stages) stages.push_back({{"stage", st.name}, {"wall_time_s", st.wall_time_s}});
+    report["stages"] = stages;
+    report["total_wall_time_s"] = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_all).count();
+    report["warnings"] = res.warnings;
+    nlohmann::json files = nlohmann::json::array();
+    for (const auto& f : res.files) files.push_back(fs::path(f).filename().string());
+    files.push_back("report.json");
+    report["files"] = files;
+    {
+      std::ofstream f(out("report.json"));
+      f << report.dump(2) << "\n";
+      if (!f) throw sim::Error(out("report.json") + ": cannot write");
+    }
+    wrote(out("report.json"));
+    return res;
+  };
+
   // 1. Load and check.
   sim::Mesh model;
   {
@@ -121,7 +242,8 @@ PrepareResult run_prepare(const PrepareOptions& o, const sim::ProgressFn& progre
     if (o.fit_mm) po.fit_m = *o.fit_mm * 1e-3;
     pl = sim::place_on_platform(model, po);
     const sim::SheetFit fit = sim::check_sheet_fit(pl.after, params);
-    if (!fit.fits) throw sim::Error(o.model_path + ": " + fit.message);
+    // Too tall for the chamber is a formability finding (below): the molds are still made.
+    if (fit.over_x_m > 0 || fit.over_y_m > 0) throw sim::Error(o.model_path + ": " + fit.message);
     const vision::SheetRect fa =
         vision::forming_area(params.sheet_width_mm, params.sheet_length_mm, tag_options(params, o.print));
     const Eigen::Vector3d size_mm = pl.after.size() * 1e3;
@@ -145,31 +267,62 @@ PrepareResult run_prepare(const PrepareOptions& o, const sim::ProgressFn& progre
                            {"platform_from_model_file", "x_platform = scale * rotation * x_file + translation"}};
   }
 
-  // 3. Molds (before the simulation: they are quick to fail). A model that cannot be molded
-  // (open beyond repair, self-intersecting) still gets its print: the mold error is reported
-  // in report.json and on the terminal, and the command exits 4.
+  // 2b. An open model becomes a solid (close_surface.hpp) before it is molded or simulated:
+  // a relief gets a skirt and a flat bottom, scan gaps are filled. The input's faces keep their
+  // order and UVs (the print), the new ones are untextured.
+  {
+    Stopwatch sw(res.stages, "close");
+    const sim::SurfaceClosing closing = sim::close_open_surface(model, sim::CloseSurfaceOptions{200, 0.5, 2.0});
+    res.surface_kind = std::string(sim::surface_kind_name(closing.kind));
+    report["surface"] = {{"kind", res.surface_kind},
+                         {"boundary_loops", closing.boundary_loops},
+                         {"border_edges", closing.border_edges},
+                         {"holes_filled", closing.holes_filled},
+                         {"rim_edges", closing.rim_edges},
+                         {"lifted_mm", closing.lifted_m * 1e3},
+                         {"message", closing.message}};
+    if (closing.kind == sim::SurfaceKind::kHoles || closing.kind == sim::SurfaceKind::kRim) {
+      res.warnings.push_back("open model: " + closing.message);
+      model = closing.mesh;
+      pl.translation.z() += closing.lifted_m;
+      pl.after = sim::bounds(model.V);
+    }
+    // kRefused: the molds below refuse it with the same reason; the open surface is still simulated.
+  }
+
+  // Formability before the simulation: chamber depth, depth ratio, draw ratio, undercuts.
+  res.formability = sim::check_model_formability(model, params, o.formability);
+  add_undercut_finding(model, res.formability);
+  const bool too_tall = std::any_of(res.formability.findings.begin(), res.formability.findings.end(),
+                                    [](const sim::FormabilityFinding& f) { return f.kind == "too_tall"; });
+
+  // 3. Molds (before the simulation: they are quick to fail). Each is checked before it is
+  // written (mold.hpp); one that cannot be made or fails its check is not written, the reason
+  // goes into report.json and onto the terminal, the other files are still made and the
+  // command exits 4.
   {
     Stopwatch sw(res.stages, "mold");
-    try {
-      const sim::MoldResult neg = sim::make_negative_mold(model, o.mold, progress);
-      sim::write_stl(neg.mesh, out("mold-negative.stl"));
-      wrote(out("mold-negative.stl"));
-      const sim::MoldResult pos = sim::make_positive_mold(model, o.mold, progress);
-      sim::write_stl(pos.mesh, out("mold-positive.stl"));
-      wrote(out("mold-positive.stl"));
-      for (const auto* m : {&neg, &pos}) {
-        for (const auto& w : m->warnings) res.warnings.push_back(w);
-        for (const auto& r : m->repairs) res.warnings.push_back("mold repair: " + r);
+    nlohmann::json mold_report;
+    const auto one_mold = [&](const char* which, const char* file, auto make) {
+      try {
+        const sim::MoldResult m = make(model, o.mold, progress);
+        sim::write_stl(m.mesh, out(file));
+        wrote(out(file));
+        for (const auto& w : m.warnings) res.warnings.push_back(std::string(which) + " mold: " + w);
+        for (const auto& r : m.repairs) res.warnings.push_back(std::string(which) + " mold repair: " + r);
+        mold_report[which] = {{"file", file}, {"volume_mm3", m.volume_m3 * 1e9}, {"triangles", m.mesh.num_faces()},
+                              {"vent_holes", m.vents.size()}, {"checked", true}};
+      } catch (const sim::Error& e) {
+        res.mold_error += (res.mold_error.empty() ? "" : "\n") + std::string(e.what());
+        res.warnings.push_back(std::string("no ") + which + " mold written: " + e.what());
+        mold_report[which] = {{"error", e.what()}};
       }
-      report["mold"] = {{"negative_volume_mm3", neg.volume_m3 * 1e9},
-                        {"positive_volume_mm3", pos.volume_m3 * 1e9},
-                        {"vent_holes", pos.vents.size()}};
-    } catch (const sim::Error& e) {
-      res.mold_error = e.what();
-      res.warnings.push_back(std::string("no molds written: ") + e.what());
-      report["mold"] = {{"error", e.what()}};
-    }
+    };
+    one_mold("negative", "mold-negative.stl", [](auto&&... a) { return sim::make_negative_mold(a...); });
+    one_mold("positive", "mold-positive.stl", [](auto&&... a) { return sim::make_positive_mold(a...); });
+    report["mold"] = mold_report;
   }
+  if (too_tall) return finish();  // the simulation cannot draw the sheet over it
 
   // 4. Simulation.
   sim::FormingResult formed;
@@ -189,6 +342,7 @@ PrepareResult run_prepare(const PrepareOptions& o, const sim::ProgressFn& progre
     sim::write_formed_obj(in_model_file, out("formed.obj"));
     wrote(out("formed.obj"));
     report["simulation"] = nlohmann::json::parse(sim::forming_report_json(formed, params, so, o.model_path));
+    sim::check_formed_sheet(formed, params, o.formability, res.formability);
   }
   const sim::SheetCorrespondence sheet = sim::correspondence_of(formed);
 
@@ -222,12 +376,14 @@ PrepareResult run_prepare(const PrepareOptions& o, const sim::ProgressFn& progre
   {
     Stopwatch sw(res.stages, "preview");
     sim::report(progress, "preview", 0.0, "rendering");
-    sim::write_png(render_preview(sheet, print.print, o.preview_width_px, o.preview_height_px), out("preview.png"));
+    sim::write_png(render_preview(sheet, print.print, o.preview_width_px, o.preview_height_px,
+                                  sim::flagged_sheet_faces(res.formability)),
+                   out("preview.png"));
     wrote(out("preview.png"));
   }
   {
     Stopwatch sw(res.stages, "thickness");
-    sim::write_png(sim::render_thickness_map(formed), out("thickness.png"));
+    sim::write_png(sim::render_thickness_map(formed, 900, thickness_marks(res.formability)), out("thickness.png"));
     wrote(out("thickness.png"));
   }
 
@@ -247,22 +403,7 @@ PrepareResult run_prepare(const PrepareOptions& o, const sim::ProgressFn& progre
   report["min_thickness_at_formed_mm"] = {res.min_thickness_formed_mm.x(), res.min_thickness_formed_mm.y(),
                                           res.min_thickness_formed_mm.z()};
   report["mirrored"] = o.print.mirror;
-  nlohmann::json stages = nlohmann::json::array();
-  for (const auto& s : res.stages) stages.push_back({{"stage", s.name}, {"wall_time_s", s.wall_time_s}});
-  report["stages"] = stages;
-  report["total_wall_time_s"] = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_all).count();
-  report["warnings"] = res.warnings;
-  nlohmann::json files = nlohmann::json::array();
-  for (const auto& f : res.files) files.push_back(fs::path(f).filename().string());
-  files.push_back("report.json");
-  report["files"] = files;
-  {
-    std::ofstream f(out("report.json"));
-    f << report.dump(2) << "\n";
-    if (!f) throw sim::Error(out("report.json") + ": cannot write");
-  }
-  wrote(out("report.json"));
-  return res;
+  return finish();
 }
 
 }  // namespace tf::host

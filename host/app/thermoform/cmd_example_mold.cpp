@@ -15,13 +15,19 @@ struct ExampleArgs {
   double base_mm = 100, height_mm = 40;    // pyramid
   double radius_mm = 50;                   // hemisphere
   int segments = 64, rings = 16;
+  int holes = 100;                         // scan-with-holes
 };
 
 tf::host::CommandRegistrar reg{
-    "example-mold", "Write an example mold as binary STL: a square pyramid (calibration) or a hemisphere",
+    "example-mold", "Write an example mold as binary STL: a square pyramid (calibration), a hemisphere, or a hard model (an open relief, a scan with holes)",
     [](CLI::App& cmd) -> tf::host::CommandRun {
       auto a = std::make_shared<ExampleArgs>();
-      cmd.add_option("SHAPE", a->shape, "pyramid or hemisphere")->required()->check(CLI::IsMember({"pyramid", "hemisphere"}));
+      cmd.add_option("SHAPE", a->shape,
+                     "pyramid, hemisphere, relief (an open height field, one rim; --base-mm wide, --height-mm "
+                     "high, --segments cells a side) or scan-with-holes (a hemisphere of --radius-mm with --holes gaps)")
+          ->required()
+          ->check(CLI::IsMember({"pyramid", "hemisphere", "relief", "scan-with-holes"}));
+      cmd.add_option("--holes", a->holes, "scan-with-holes: number of gaps (default 100)")->check(CLI::Range(0, 100000));
       cmd.add_option("--out", a->out, "output STL file (millimetres)")->required();
       cmd.add_option("--base-mm", a->base_mm, "pyramid: side of the square base (default 100)")->check(CLI::PositiveNumber);
       cmd.add_option("--height-mm", a->height_mm, "pyramid: height of the apex (default 40)")->check(CLI::PositiveNumber);
@@ -29,9 +35,11 @@ tf::host::CommandRegistrar reg{
       cmd.add_option("--segments", a->segments, "hemisphere: facets around the axis (default 64)")->check(CLI::Range(3, 100000));
       cmd.add_option("--rings", a->rings, "hemisphere: facet rings from equator to pole (default 16)")->check(CLI::Range(1, 100000));
       return [a]() {
-        const tf::sim::Mesh m = a->shape == "pyramid"
-                                    ? tf::sim::make_pyramid_mold(a->base_mm * 1e-3, a->height_mm * 1e-3)
-                                    : tf::sim::make_hemisphere_mold(a->radius_mm * 1e-3, a->segments, a->rings);
+        const tf::sim::Mesh m =
+            a->shape == "pyramid"      ? tf::sim::make_pyramid_mold(a->base_mm * 1e-3, a->height_mm * 1e-3)
+            : a->shape == "hemisphere" ? tf::sim::make_hemisphere_mold(a->radius_mm * 1e-3, a->segments, a->rings)
+            : a->shape == "relief"     ? tf::sim::make_relief_surface(a->base_mm * 1e-3, a->height_mm * 1e-3, a->segments)
+                                       : tf::sim::make_scan_with_holes(a->radius_mm * 1e-3, a->holes, a->segments, a->rings);
         tf::sim::write_stl(m, a->out);
         const tf::sim::Bounds b = tf::sim::bounds(m.V);
         std::cout << "wrote " << a->out << ": " << a->shape << ", " << m.num_vertices() << " vertices, " << m.num_faces()

@@ -11,6 +11,7 @@
 
 #include "tf/host/command.hpp"
 #include "tf/sim/error.hpp"
+#include "tf/sim/mesh/close_surface.hpp"
 #include "tf/sim/mesh/mesh_io.hpp"
 #include "tf/sim/mesh/mesh_validate.hpp"
 #include "tf/sim/params.hpp"
@@ -155,6 +156,28 @@ int run_inspect(const InspectArgs& a) {
       out << "  warning: " << a.model << ": " << fit.message << "\n";
       ++warnings;
     }
+    // What kind of surface it is, and how the mold and the simulation will close it.
+    const sim::SurfaceClosing closing = sim::close_open_surface(mesh);
+    const char* kind_text = closing.kind == sim::SurfaceKind::kClosed ? "closed solid"
+                            : closing.kind == sim::SurfaceKind::kRim ? "open surface with one rim (relief, terrain, face or front scan)"
+                            : closing.kind == sim::SurfaceKind::kHoles ? "solid with small holes"
+                            : closing.kind == sim::SurfaceKind::kNonManifold ? "non-manifold surface"
+                                                                              : "open surface that cannot be closed";
+    out << "surface: " << kind_text;
+    if (closing.boundary_loops > 0)
+      out << ", " << closing.boundary_loops << " boundary loops (" << closing.border_edges << " border edges)";
+    if (!closing.message.empty() && closing.kind != sim::SurfaceKind::kClosed) {
+      out << (closing.kind == sim::SurfaceKind::kRefused ? "\n  warning: " : "\n  the molds and the simulation ")
+          << closing.message;
+    }
+    out << "\n";
+    warnings += closing.kind == sim::SurfaceKind::kRefused;
+    report["surface"] = {{"kind", sim::surface_kind_name(closing.kind)},
+                         {"boundary_loops", closing.boundary_loops},
+                         {"border_edges", closing.border_edges},
+                         {"holes", closing.holes_filled},
+                         {"rim_edges", closing.rim_edges},
+                         {"message", closing.message}};
     report["sheet_fit"] = {{"fits", fit.fits},
                            {"forming_area_mm", {fit.usable_x_m * 1e3, fit.usable_y_m * 1e3}},
                            {"over_x_mm", fit.over_x_m * 1e3},

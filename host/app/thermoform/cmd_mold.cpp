@@ -12,6 +12,7 @@
 #include "tf/host/command.hpp"
 #include "tf/host/terminal_progress.hpp"
 #include "tf/sim/error.hpp"
+#include "tf/sim/mesh/close_surface.hpp"
 #include "tf/sim/mesh/mesh_io.hpp"
 #include "tf/sim/mold/mold.hpp"
 #include "tf/sim/mesh/placement.hpp"
@@ -83,6 +84,10 @@ tf::host::CommandRegistrar reg{
       cmd.add_option("--up", a->up, "model axis that points up: z (default), y, x, -y, ...");
       cmd.add_option("--report", a->report, "REPORT.json: undercuts, repairs, warnings, vents");
       cmd.add_flag("--no-repair", a->no_repair, "refuse open or self-intersecting models instead of repairing them");
+      cmd.footer("Open models: one rim (a relief, terrain, face or front scan) is closed by a skirt straight down to "
+                 "the base plane and a flat bottom, small holes are filled, anything else is refused with the "
+                 "reason. Every mold is checked (closed, outward, no self-intersections, volume) before it is "
+                 "written. Exit status: 0 written; 4 a mold failed and was not written; 1 bad input.");
       return [a]() {
         tf::sim::Mesh model = tf::sim::load_model(a->model);
         tf::sim::PlacementOptions place;
@@ -109,30 +114,40 @@ tf::host::CommandRegistrar reg{
           std::cout << "  note: --vents applies to the positive mold; add --positive FILE to get one\n";
         }
 
+        const tf::sim::SurfaceClosing closing = tf::sim::close_open_surface(model);
+        std::cout << "surface: " << tf::sim::surface_kind_name(closing.kind)
+                  << (closing.message.empty() ? "" : " (" + closing.message + ")") << "\n";
+
+        // Each mold is checked before it is written (mold.hpp); one that fails is not written,
+        // the reason is printed, the other is still made, and the command exits 4.
         nlohmann::json rep;
-        tf::sim::MoldResult neg;
-        {
-          tf::host::TerminalProgress bar;
-          neg = tf::sim::make_negative_mold(model, o, bar.fn());
-          bar.finish();
-        }
-        tf::sim::write_stl(neg.mesh, a->out);
-        print_result("negative mold", a->out, neg);
-        rep["negative_mold"] = mold_json(a->out, neg);
+        int failed = 0;
+        const auto one_mold = [&](const char* what, const std::string& path, const char* key, auto make) {
+          try {
+            tf::sim::MoldResult m;
+            {
+              tf::host::TerminalProgress bar;
+              m = make(model, o, bar.fn());
+              bar.finish();
+            }
+            tf::sim::write_stl(m.mesh, path);
+            print_result(what, path, m);
+            for (const auto& v : m.vents) {
+              std::printf("  vent at (%.1f, %.1f) mm, pit %.2f mm deep, %.1f mm long\n", v.low_point.x() * 1e3,
+                          v.low_point.y() * 1e3, v.pit_depth * 1e3, v.length * 1e3);
+            }
+            rep[key] = mold_json(path, m);
+          } catch (const tf::sim::Error& e) {
+            ++failed;
+            std::cerr << "thermoform: error: " << what << " not written: " << e.what() << "\n";
+            rep[key] = {{"file", path}, {"error", e.what()}};
+          }
+        };
+        one_mold("negative mold", a->out, "negative_mold",
+                 [](auto&&... x) { return tf::sim::make_negative_mold(x...); });
         if (!a->positive.empty()) {
-          tf::sim::MoldResult pos;
-          {
-            tf::host::TerminalProgress bar;
-            pos = tf::sim::make_positive_mold(model, o, bar.fn());
-            bar.finish();
-          }
-          tf::sim::write_stl(pos.mesh, a->positive);
-          print_result("positive mold", a->positive, pos);
-          for (const auto& v : pos.vents) {
-            std::printf("  vent at (%.1f, %.1f) mm, pit %.2f mm deep, %.1f mm long\n", v.low_point.x() * 1e3,
-                        v.low_point.y() * 1e3, v.pit_depth * 1e3, v.length * 1e3);
-          }
-          rep["positive_mold"] = mold_json(a->positive, pos);
+          one_mold("positive mold", a->positive, "positive_mold",
+                   [](auto&&... x) { return tf::sim::make_positive_mold(x...); });
         }
 
         const tf::sim::UndercutReport u = tf::sim::find_undercuts(model);
@@ -160,7 +175,7 @@ tf::host::CommandRegistrar reg{
           f << rep.dump(2) << "\n";
           if (!f) throw tf::sim::Error(a->report + ": cannot write the report (is the folder writable?)");
         }
-        return 0;
+        return failed > 0 ? 4 : 0;
       };
     }};
 

@@ -33,6 +33,14 @@ tf::host::CommandRegistrar reg{
       cmd.add_option("--background", a->background, "print colour where there is no model, #RRGGBB or R,G,B");
       cmd.add_option("--max-wall-time-s", a->o.max_wall_time_s, "simulation wall-time limit (0: none)");
       cmd.add_flag("--vent-holes", a->o.mold.vent_holes, "drill vent holes into the positive mold");
+      cmd.add_option("--min-wall-fraction", a->o.formability.min_wall_fraction,
+                     "thinnest acceptable formed wall as a share of the sheet thickness (default 0.2)")
+          ->check(CLI::Range(0.0, 1.0));
+      cmd.footer(
+          "Exit status: 0 all files written and the part formable; 3 the part cannot be formed as modelled "
+          "(too deep or tall, walls under the minimum, webs, folds: see report.json 'formability', the marks "
+          "on thickness.png and preview.png) or the simulation stopped early; 4 a mold could not be made or "
+          "failed its check and was not written (the other files are); 1 bad input.");
       return [a]() {
         if (a->fit_mm > 0) a->o.fit_mm = a->fit_mm;
         a->o.print.background_rgb = tf::host::parse_colour(a->background, "--background");
@@ -44,11 +52,19 @@ tf::host::CommandRegistrar reg{
         }
         for (const auto& w : r.warnings) std::cerr << "warning: " << w << "\n";
         for (const auto& s : r.stages) std::cout << "  " << s.name << ": " << s.wall_time_s << " s\n";
-        std::cout << "prepare: minimum sheet thickness " << r.min_thickness_mm << " mm at flat ("
-                  << r.min_thickness_flat_mm.x() << ", " << r.min_thickness_flat_mm.y() << ") mm; wrote "
-                  << r.files.size() << " files to " << a->o.out_dir << "\n";
+        if (r.formability.simulated) {
+          std::cout << "prepare: minimum sheet thickness " << r.min_thickness_mm << " mm at flat ("
+                    << r.min_thickness_flat_mm.x() << ", " << r.min_thickness_flat_mm.y() << ") mm; ";
+        } else {
+          std::cout << "prepare: not simulated; ";
+        }
+        std::cout << "wrote " << r.files.size() << " files to " << a->o.out_dir << "\n";
+        if (!r.formable) {
+          std::cerr << "prepare: the part cannot be formed as modelled (" << r.formability.findings.size()
+                    << " findings in report.json 'formability')\n";
+        }
         if (!r.mold_error.empty()) return 4;
-        return r.simulation_completed ? 0 : 3;
+        return r.simulation_completed && r.formable ? 0 : 3;
       };
     }};
 

@@ -1,6 +1,7 @@
 #include "tf/sim/forming/thickness_map.hpp"
 
 #include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <opencv2/imgproc.hpp>
 #include <vector>
@@ -25,7 +26,7 @@ ThicknessScale thickness_scale(const Eigen::VectorXd& thickness_m) {
   return sc;
 }
 
-Image render_thickness_map(const FormingResult& r, int width_px) {
+Image render_thickness_map(const FormingResult& r, int width_px, const std::vector<ThicknessMark>& marks) {
   if (r.F.rows() == 0 || r.thickness_m.size() != r.F.rows())
     throw Error("thickness map: the forming result has no faces or no thickness per face");
   const Eigen::Vector2d lo = r.flat_mm.colwise().minCoeff().transpose();
@@ -56,6 +57,35 @@ Image render_thickness_map(const FormingResult& r, int width_px) {
   for (int f = 0; f < r.F.rows(); ++f) {
     const cv::Point pts[3] = {px(r.F(f, 0)), px(r.F(f, 1)), px(r.F(f, 2))};
     cv::fillConvexPoly(img, pts, 3, colour(r.thickness_m[f] * 1e3), cv::LINE_AA);
+  }
+  // Marks: hatched faces (every other pixel row in the mark's colour, so the thickness still
+  // shows), a ring around the region and its label.
+  for (const ThicknessMark& m : marks) {
+    if (m.faces.empty()) continue;
+    const cv::Scalar c(255 * m.rgb.z(), 255 * m.rgb.y(), 255 * m.rgb.x());
+    cv::Mat mask(H, W, CV_8UC1, cv::Scalar(0));
+    cv::Point2d sum(0, 0);
+    int n = 0;
+    for (int f : m.faces) {
+      if (f < 0 || f >= r.F.rows()) continue;
+      const cv::Point pts[3] = {px(r.F(f, 0)), px(r.F(f, 1)), px(r.F(f, 2))};
+      cv::fillConvexPoly(mask, pts, 3, cv::Scalar(255));
+      for (const cv::Point& p : pts) sum += cv::Point2d(p.x, p.y);
+      n += 3;
+    }
+    for (int y = 0; y < H; y += 2)
+      for (int x = 0; x < W; ++x)
+        if (mask.at<unsigned char>(y, x)) img.at<cv::Vec3b>(y, x) = cv::Vec3b(c[0], c[1], c[2]);
+    std::vector<std::vector<cv::Point>> outline;
+    cv::findContours(mask, outline, cv::RETR_EXTERNAL, cv::CHAIN_APPROX_SIMPLE);
+    cv::drawContours(img, outline, -1, c, 1, cv::LINE_AA);
+    if (n == 0) continue;
+    const cv::Point centre(static_cast<int>(sum.x / n), static_cast<int>(sum.y / n));
+    const cv::Rect box = cv::boundingRect(mask);
+    const int radius = std::max(8, static_cast<int>(0.6 * std::hypot(box.width, box.height)));
+    cv::circle(img, centre, radius, c, 2, cv::LINE_AA);
+    if (!m.label.empty())
+      cv::putText(img, m.label, centre + cv::Point(radius + 3, 0), cv::FONT_HERSHEY_SIMPLEX, 0.45, c, 1, cv::LINE_AA);
   }
   // Legend: a vertical bar from min (bottom) to max (top) with five labels in mm.
   const int bx = width_px + 20, by0 = 40, by1 = H - 40, bw = 30;

@@ -9,6 +9,7 @@
 #include <sstream>
 
 #include "tf/sim/error.hpp"
+#include "tf/sim/mesh/close_surface.hpp"
 #include "tf/sim/mold/mold_boolean.hpp"
 #include "tf/sim/mold/mold_shapes.hpp"
 #include "tf/sim/mold/mold_vents.hpp"
@@ -112,7 +113,22 @@ Mesh placed_solid(const Mesh& model, const MoldOptions& o, MoldResult& r, const 
   check_options(o);
   const std::string what = name_of(model);
   report(progress, "mold: checking the model", 0.0);
-  Mesh solid = without_unused_vertices(prepare_solid(model, what, SolidRepairOptions{o.repair, o.max_hole_edges}, r.repairs));
+  // An open surface with a rim (a relief) is closed by a skirt down to the base plane: the
+  // soup repair below would fill its rim like a hole, with a cap through the model.
+  const Mesh* to_repair = &model;
+  SurfaceClosing closing;
+  if (o.repair) {
+    CloseSurfaceOptions co;
+    co.max_hole_edges = o.max_hole_edges;
+    closing = close_open_surface(model, co);
+    if (closing.kind == SurfaceKind::kRefused) throw Error(closing.message);
+    if (closing.kind == SurfaceKind::kHoles || closing.kind == SurfaceKind::kRim) {
+      r.repairs.push_back(closing.message);
+      to_repair = &closing.mesh;
+      lowered -= closing.lifted_m;  // raised onto the platform by the plinth
+    }
+  }
+  Mesh solid = without_unused_vertices(prepare_solid(*to_repair, what, SolidRepairOptions{o.repair, o.max_hole_edges}, r.repairs));
   report(progress, "mold: checking the model", 1.0);
   const Bounds b = bounds(solid.V);
   const double tol = 1e-6;  // 1 µm: float round-off of a file in millimetres
@@ -177,7 +193,49 @@ Eigen::Matrix4d lowering(double dz) {
   return T;
 }
 
+std::string volume_text(double m3) {
+  std::ostringstream s;
+  s.precision(6);
+  s << m3 * 1e6 << " cm³";
+  return s.str();
+}
+
+// The mold as built, through the test hook (if any) and the check; returns it.
+Mesh checked(Mesh mold, double expected_m3, const MoldOptions& o, const std::string& which, const std::string& what,
+             const ProgressFn& progress) {
+  if (o.tamper_before_check) o.tamper_before_check(mold);
+  report(progress, "mold: checking the " + which + " mold", 0.0);
+  check_mold(mold, expected_m3, which, what);
+  report(progress, "mold: checking the " + which + " mold", 1.0);
+  return mold;
+}
+
+double box_volume(const Eigen::Vector3d& lo, const Eigen::Vector3d& hi) {
+  const Eigen::Vector3d d = hi - lo;
+  return d.x() * d.y() * d.z();
+}
+
 }  // namespace
+
+void check_mold(const Mesh& mold, double expected_m3, const std::string& which, const std::string& what,
+                double rel_tol) {
+  std::vector<std::string> problems = mold.F.rows() == 0 ? std::vector<std::string>{"it has no faces"} : solid_problems(mold);
+  const double v = mold.F.rows() == 0 ? 0.0 : enclosed_volume(mold);
+  if (problems.empty() && v <= 0) problems.push_back("it is inside out (its volume is " + volume_text(v) + ")");
+  if (problems.empty() && std::abs(v - expected_m3) > rel_tol * std::abs(expected_m3)) {
+    std::ostringstream m;
+    m << "its volume is " << volume_text(v) << " where " << volume_text(expected_m3) << " were expected ("
+      << 100.0 * (v - expected_m3) / expected_m3 << " %)";
+    problems.push_back(m.str());
+  }
+  if (problems.empty()) return;
+  std::string list;
+  for (const std::string& p : problems) list += (list.empty() ? "" : "; ") + p;
+  throw Error(what + ": the " + which + " mold failed its check (" + list +
+              "), so it was not written. The boolean of the mold box and the model went wrong on this model: "
+              "try another --wall-mm, --base-mm or --cut-base-mm, or remesh the model (uniform triangles, "
+              "no slivers) in a modeller; please report the model");
+}
 
 double enclosed_volume(const Mesh& mesh) {
   double v = 0;
@@ -197,9 +255,10 @@ MoldResult make_negative_mold(const Mesh& model, const MoldOptions& o, const Pro
   const double top = b.max.z() + o.base_thickness_mm * kMm;
   // The box's floor is the platform plane: the model's base faces lie in it, so the
   // difference leaves the cavity open there.
-  const Mesh box = make_box(Eigen::Vector3d(b.min.x() - wall, b.min.y() - wall, 0.0),
-                            Eigen::Vector3d(b.max.x() + wall, b.max.y() + wall, top));
-  Mesh mold = solid_difference(box, solid, progress, "mold: box minus model");
+  const Eigen::Vector3d box_lo(b.min.x() - wall, b.min.y() - wall, 0.0), box_hi(b.max.x() + wall, b.max.y() + wall, top);
+  const Mesh box = make_box(box_lo, box_hi);
+  Mesh mold = checked(solid_difference(box, solid, progress, "mold: box minus model"),
+                      box_volume(box_lo, box_hi) - enclosed_volume(solid), o, "negative", name_of(model), progress);
   if (o.flip_negative_for_printing) {
     // Rotate 180° about x and lift: the pour opening faces up, the closed end is the print bed.
     Eigen::Matrix4d T = Eigen::Matrix4d::Identity();
@@ -230,9 +289,10 @@ MoldResult make_positive_mold(const Mesh& model, const MoldOptions& o, const Pro
   const double margin = o.margin_mm * kMm;
   const double base = o.base_thickness_mm * kMm;
   // The plate's top is the platform plane, where the model's base lies: the union fuses them.
-  const Mesh plate = make_box(Eigen::Vector3d(b.min.x() - margin, b.min.y() - margin, -base),
-                              Eigen::Vector3d(b.max.x() + margin, b.max.y() + margin, 0.0));
+  const Eigen::Vector3d plate_lo(b.min.x() - margin, b.min.y() - margin, -base), plate_hi(b.max.x() + margin, b.max.y() + margin, 0.0);
+  const Mesh plate = make_box(plate_lo, plate_hi);
   Mesh mold = solid_union(solid, plate, progress, "mold: model plus base plate");
+  double expected = enclosed_volume(solid) + box_volume(plate_lo, plate_hi);
   if (o.vent_holes) mold = clean_solid(mold, name_of(model));  // it goes into another boolean
   if (o.vent_holes) {
     report(progress, "mold: finding vent sites", 0.0);
@@ -249,8 +309,11 @@ MoldResult make_positive_mold(const Mesh& model, const MoldOptions& o, const Pro
         r.vents.push_back(s.hole);
       }
       mold = solid_difference(mold, concatenate(cylinders), progress, "mold: drilling vents");
+      // Each 24-sided channel has the circle's area and removes it along its drilled length.
+      for (const VentHole& v : r.vents) expected -= M_PI * radius * radius * v.length;
     }
   }
+  mold = checked(std::move(mold), expected, o, "positive", name_of(model), progress);
   Eigen::Matrix4d T = Eigen::Matrix4d::Identity();
   T(2, 3) = base;  // the plate's underside on the print bed / the platform
   r.model_to_mold = T * lowering(lowered);

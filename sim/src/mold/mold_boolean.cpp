@@ -453,6 +453,25 @@ Mesh solid_union(const Mesh& a, const Mesh& b, const ProgressFn& progress, const
   return run_boolean(a, b, BoolOp::union_, progress, stage);
 }
 
+std::vector<std::string> solid_problems(const Mesh& mesh) {
+  std::vector<std::string> p;
+  Soup s = to_soup(mesh, "mold");
+  if (!PMP::is_polygon_soup_a_polygon_mesh(s.polygons)) {
+    p.push_back("its faces do not form one oriented manifold surface (an edge shared by more than two faces, "
+                "or faces wound against their neighbours)");
+    return p;
+  }
+  SM sm;
+  PMP::polygon_soup_to_polygon_mesh(s.points, s.polygons, sm);
+  if (const int b = count_border_edges(sm); b > 0) {
+    p.push_back("open: " + std::to_string(b) + " border edges in " + std::to_string(boundary_cycles(sm).size()) +
+                " holes");
+  }
+  if (PMP::does_self_intersect<CGAL::Parallel_if_available_tag>(sm)) p.push_back("self-intersecting");
+  if (p.empty() && !PMP::does_bound_a_volume(sm)) p.push_back("its faces do not bound a volume (inside out or nested shells)");
+  return p;
+}
+
 bool is_closed_solid(const Mesh& mesh) {
   Soup s = to_soup(mesh, "mesh");
   if (!PMP::is_polygon_soup_a_polygon_mesh(s.polygons)) return false;

@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "tf/host/prepare_print.hpp"
+#include "tf/sim/forming/formability.hpp"
 #include "tf/sim/mold/mold.hpp"
 #include "tf/sim/progress.hpp"
 
@@ -23,6 +24,7 @@ struct PrepareOptions {
   double max_wall_time_s = 0;       // simulation wall-time limit, 0 none
   PrintLayoutOptions print;
   sim::MoldOptions mold;
+  sim::FormabilityOptions formability;  // the thinnest wall accepted and the other limits
   int preview_width_px = 1200;
   int preview_height_px = 900;
 };
@@ -37,6 +39,9 @@ struct PrepareResult {
   std::vector<std::string> warnings;
   bool simulation_completed = false;
   std::string mold_error;                          // "" when both molds were written
+  std::string surface_kind;                        // close_surface.hpp: closed, holes, rim, ...
+  sim::FormabilityReport formability;              // before and after the simulation
+  bool formable = true;                            // no blocking formability finding
   double min_thickness_mm = 0;
   Eigen::Vector2d min_thickness_flat_mm{0, 0};     // on the flat sheet
   Eigen::Vector3d min_thickness_formed_mm{0, 0, 0};  // on the formed part (placed model coordinates)
@@ -46,12 +51,18 @@ struct PrepareResult {
 // Throws tf::sim::Error with one clear message for bad input: unreadable model or
 // parameters, a texture that fails to load, a model larger than the forming area, a model the
 // sheet cannot reach. A model that cannot be molded is not fatal (mold_error, a warning): the
-// print, the preview and the report are still written.
+// print, the preview and the report are still written; each mold is written only when it
+// passed its check. A part that cannot be formed as modelled (formable = false: too deep,
+// walls under the minimum, webs, folds) gets every file too, its findings in report.json, as
+// warnings, and marked on thickness.png and preview.png; one taller than the chamber cannot
+// be simulated: its molds and report.json are written, nothing else.
 PrepareResult run_prepare(const PrepareOptions& options, const sim::ProgressFn& progress = {});
 
 // The preview: the formed sheet seen from the operator's side, above, with the print (the
 // unmirrored image) mapped through the deformation.
+// `marked_faces` (sheet faces: webs, folds, thin walls, where the print does not land on the
+// model) are drawn in magenta instead of the print.
 sim::Image render_preview(const sim::SheetCorrespondence& sheet, const sim::PrintImage& print, int width_px,
-                          int height_px);
+                          int height_px, const std::vector<int>& marked_faces = {});
 
 }  // namespace tf::host

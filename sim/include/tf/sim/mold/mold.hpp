@@ -16,6 +16,7 @@
 //   tf::sim::Error naming the defect and what to do.
 #include <Eigen/Core>
 #include <cstdint>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -50,7 +51,11 @@ struct MoldOptions {
   // Repair open / degenerate / self-intersecting models (true) or refuse them (false).
   bool repair = true;
   // Holes with at most this many border edges are filled during repair; larger ones refuse.
+  // An open surface with one rim (a relief, close_surface.hpp) is closed by a skirt instead.
   int max_hole_edges = 200;
+  // Fault injection for tests: called with each mold as built, before it is checked (the check
+  // must then refuse it). Empty in real use.
+  std::function<void(Mesh&)> tamper_before_check;
 };
 
 // A vent channel: a vertical cylinder through the positive mold.
@@ -70,7 +75,10 @@ struct MoldResult {
 };
 
 // Both throw tf::sim::Error for models that cannot be molded (empty, open beyond repair,
-// self-intersecting with repair off, below the platform) and for invalid options.
+// self-intersecting with repair off, below the platform) and for invalid options. Every mold
+// is checked before it is returned (check_mold): closed, outward oriented, free of
+// self-intersections, and its volume within 0.1 % of box minus model (negative) or model plus
+// plate minus vents (positive); one that fails throws, naming what failed and what to do.
 MoldResult make_negative_mold(const Mesh& model, const MoldOptions& options = {}, const ProgressFn& progress = {});
 MoldResult make_positive_mold(const Mesh& model, const MoldOptions& options = {}, const ProgressFn& progress = {});
 
@@ -114,6 +122,13 @@ UndercutReport find_undercuts(const Mesh& model, const UndercutOptions& options 
 // blue and the rest grey. Throws tf::sim::Error when the file cannot be written.
 void write_undercut_png(const Mesh& model, const UndercutReport& report, const std::string& path,
                         int width_px = 800, int height_px = 600);
+
+// The check every mold passes before it is returned: throws tf::sim::Error("<what>: the
+// <which> mold failed its check (...): not written; ...") unless `mold` is a closed,
+// outward-oriented, non-self-intersecting solid whose volume is within `rel_tol` of
+// `expected_m3`.
+void check_mold(const Mesh& mold, double expected_m3, const std::string& which, const std::string& what,
+                double rel_tol = 1e-3);
 
 // Enclosed volume (m³) by the divergence theorem; positive for outward-oriented closed meshes.
 double enclosed_volume(const Mesh& mesh);

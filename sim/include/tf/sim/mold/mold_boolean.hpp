@@ -43,6 +43,10 @@ Mesh solid_difference(const Mesh& a, const Mesh& b, const ProgressFn& progress =
 Mesh solid_union(const Mesh& a, const Mesh& b, const ProgressFn& progress = {},
                  const std::string& stage = "boolean union");
 
+// What keeps `mesh` (as given, vertices shared by index) from being a valid solid: not an
+// oriented manifold, open, self-intersecting, not bounding a volume. Empty when it is one.
+std::vector<std::string> solid_problems(const Mesh& mesh);
+
 // CGAL's is_closed and does_bound_a_volume on the mesh as given (after welding its
 // vertices by index: the mesh must share vertices between faces).
 bool is_closed_solid(const Mesh& mesh);
