@@ -70,8 +70,9 @@ void expect_closed_solid_file(const fs::path& p) {
 
 TEST(PrepareFormability, ReliefGivesClosedMoldsAndAnHonestFormedSheet) {
   const fs::path d = host::test::temp_dir("tf_prepare_formability");
-  const std::string model = write_textured_relief(d, 150, 15, 40);
-  const host::PrepareOptions o = quick(model, d / "out");
+  const std::string model = write_textured_relief(d, 150, 15, 30);
+  host::PrepareOptions o = quick(model, d / "out");
+  o.triangles = 1000;
   const host::PrepareResult r = host::run_prepare(o);
   EXPECT_EQ(r.surface_kind, "rim");
   EXPECT_TRUE(r.mold_error.empty()) << r.mold_error;
@@ -85,7 +86,9 @@ TEST(PrepareFormability, ReliefGivesClosedMoldsAndAnHonestFormedSheet) {
   // Every formed-sheet finding has a position; the thickest face outside the webs and folds it
   // reports is a stretched sheet's (issue 10: faces up to 182 mm thick next to 0.002 mm).
   for (const auto& x : f["findings"]) {
-    if (x["kind"] == "web" || x["kind"] == "fold" || x["kind"] == "thin_wall") EXPECT_TRUE(x.contains("at_mm")) << x;
+    if (x["kind"] == "web" || x["kind"] == "fold" || x["kind"] == "thin_wall") {
+      EXPECT_TRUE(x.contains("at_mm")) << x;
+    }
   }
   const double t0 = sim::Params{}.sheet_thickness_mm;
   EXPECT_LE(f["thickest_outside_webs_and_folds_mm"].get<double>(), 1.2 * t0) << f.dump(1);
@@ -100,7 +103,7 @@ TEST(PrepareFormability, AMoldThatFailsItsCheckIsNotWrittenAndTheRestIs) {
   const std::string model = (d / "pyramid.stl").string();
   sim::write_stl(sim::make_pyramid_mold(0.06, 0.02), model);
   host::PrepareOptions o = quick(model, d / "out");
-  o.triangles = 600;
+  o.triangles = 400;
   o.mold.tamper_before_check = [](sim::Mesh& m) { m.F.conservativeResize(m.F.rows() - 2, 3); };
   const host::PrepareResult r = host::run_prepare(o);
   EXPECT_FALSE(fs::exists(d / "out" / "mold-negative.stl"));
@@ -119,7 +122,7 @@ TEST(PrepareFormability, TooDeepAMoldGetsTheWarningAndExit3WithAllFiles) {
   const std::string model = (d / "tower.stl").string();
   sim::write_stl(sim::make_box({-0.015, -0.015, 0}, {0.015, 0.015, 0.045}), model);  // 30 x 30 x 45 mm: 1.5:1
   const host::test::CliRun run =
-      host::test::thermoform("prepare " + model + " --out " + (d / "out").string() + " --triangles 600 --dpi 40");
+      host::test::thermoform("prepare " + model + " --out " + (d / "out").string() + " --triangles 400 --dpi 40");
   EXPECT_EQ(run.exit_code, 3) << run.output;
   EXPECT_NE(run.output.find("cannot form as modelled"), std::string::npos) << run.output;
   EXPECT_NE(run.output.find("depth ratio 1.50:1"), std::string::npos) << run.output;

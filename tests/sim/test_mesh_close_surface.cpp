@@ -44,8 +44,12 @@ int border_edges(const Mesh& m) {
 }  // namespace
 
 TEST(CloseSurface, ReliefIsClosedByASkirtWithTheVolumeUnderItsSurface) {
-  const Mesh relief = make_relief_surface(0.15, 0.02, 40);  // 150 mm wide, 20 mm high, 3200 faces
-  ASSERT_GT(border_edges(relief), 0);
+  // 150 mm wide, 3200 faces; the inside raised 5 mm so that only the rim is at the lowest
+  // height (the generator's ripples dip to 0 inside: the plinth case, tested below).
+  Mesh relief = make_relief_surface(0.15, 0.02, 40);
+  for (int j = 1; j < 40; ++j)
+    for (int i = 1; i < 40; ++i) relief.V(j * 41 + i, 2) += 0.005;
+  ASSERT_EQ(border_edges(relief), 160);
   const SurfaceClosing c = close_open_surface(relief);
   ASSERT_EQ(c.kind, SurfaceKind::kRim) << c.message;
   EXPECT_EQ(c.boundary_loops, 1);
@@ -94,7 +98,7 @@ TEST(CloseSurface, ScanWithAHundredHolesIsFilled) {
   EXPECT_EQ(c.boundary_loops, 100);
   EXPECT_EQ(c.holes_filled, 100);
   EXPECT_EQ(c.hole_edges_filled, c.border_edges);
-  EXPECT_GE(c.border_edges, 1000);
+  EXPECT_EQ(c.border_edges, 800);  // two vertex fans each: 8 border edges a hole
   EXPECT_EQ(border_edges(c.mesh), 0);
   // Nearly the closed hemisphere's volume (the fills are flat where the dome was curved).
   const double full = enclosed_volume(make_hemisphere_mold(0.04, 96, 32));
@@ -157,4 +161,24 @@ TEST(CloseSurface, ClosedModelsAreLeftAlone) {
   EXPECT_EQ(c.kind, SurfaceKind::kClosed);
   EXPECT_EQ(c.mesh.F, dome.F);
   EXPECT_EQ(surface_kind_name(c.kind), "closed");
+}
+
+TEST(CloseSurface, FrontScanWithAHundredHolesGetsItsHolesFilledAndItsRimSkirted) {
+  // The scan without its bottom: the equator is its rim, the gaps are holes.
+  const Mesh scan = make_scan_with_holes(0.04, 100);
+  Mesh front;
+  front.V = scan.V;
+  for (Eigen::Index f = 0; f < scan.F.rows(); ++f) {
+    if (scan.V(scan.F(f, 0), 2) == 0 && scan.V(scan.F(f, 1), 2) == 0 && scan.V(scan.F(f, 2), 2) == 0) continue;
+    front.F.conservativeResize(front.F.rows() + 1, 3);
+    front.F.row(front.F.rows() - 1) = scan.F.row(f);
+  }
+  const SurfaceClosing c = close_open_surface(front);
+  ASSERT_EQ(c.kind, SurfaceKind::kRim) << c.message;
+  EXPECT_EQ(c.boundary_loops, 101);
+  EXPECT_EQ(c.holes_filled, 100);
+  EXPECT_EQ(c.rim_edges, 96);
+  EXPECT_TRUE(is_closed_solid(c.mesh));
+  const double full = enclosed_volume(make_hemisphere_mold(0.04, 96, 32));
+  EXPECT_NEAR(enclosed_volume(c.mesh), full, 2e-3 * full);
 }

@@ -226,7 +226,8 @@ TEST(MoldRepair, BoxWithAMissingFaceIsFilledOrRefused) {
   // rows 0 and 1 are the floor: the hole is the base, 4 border edges.
   const MoldResult r = make_negative_mold(cut, MoldOptions{});
   ASSERT_FALSE(r.repairs.empty());
-  EXPECT_NE(r.repairs.back().find("filled 1 hole"), std::string::npos) << r.repairs.back();
+  // An open floor at the base plane is a rim: closed by a flat bottom (close_surface.hpp).
+  EXPECT_NE(r.repairs.back().find("closed its rim (4 edges"), std::string::npos) << r.repairs.back();
   const double expected = 16 * mm * 16 * mm * 13 * mm - 1000 * mm * mm * mm;
   EXPECT_NEAR(r.volume_m3, expected, 1e-3 * expected);
 
@@ -243,22 +244,28 @@ TEST(MoldRepair, BoxWithAMissingFaceIsFilledOrRefused) {
 }
 
 TEST(MoldRepair, LargeHoleIsRefusedWithItsSize) {
-  // A dome without its base: a hole of 28 border edges, more than we allow to be filled here.
-  Mesh dome = test_dome();
-  Mesh open;
-  open.V = dome.V;
-  open.F = dome.F.bottomRows(dome.F.rows() - 28);
+  // A scan with gaps of 8 border edges each, more than we allow to be filled here. (A dome
+  // without its base is not a hole but a rim: close_surface.hpp closes it with a flat bottom.)
+  Mesh open = make_scan_with_holes(20 * mm, 10);
   open.source_path = "shell.obj";
   MoldOptions o;
-  o.max_hole_edges = 20;
+  o.max_hole_edges = 5;
   try {
     make_negative_mold(open, o);
     FAIL() << "a large hole was filled";
   } catch (const Error& e) {
     const std::string msg = e.what();
     EXPECT_NE(msg.find("shell.obj"), std::string::npos) << msg;
-    EXPECT_NE(msg.find("28 border edges"), std::string::npos) << msg;
+    EXPECT_NE(msg.find("a hole with 8 border edges"), std::string::npos) << msg;
   }
+  // The dome without its base: 28 rim edges closed flat, the volume of the closed dome.
+  Mesh dome = test_dome();
+  Mesh shell;
+  shell.V = dome.V;
+  shell.F = dome.F.bottomRows(dome.F.rows() - 28);
+  const MoldResult r = make_positive_mold(shell, MoldOptions{});
+  EXPECT_NE(r.repairs.front().find("closed its rim (28 edges"), std::string::npos) << r.repairs.front();
+  EXPECT_NEAR(r.volume_m3, make_positive_mold(dome, MoldOptions{}).volume_m3, 1e-9);
 }
 
 TEST(MoldRepair, SelfIntersectingInputIsRepairedIntoTheUnionOrRefused) {

@@ -15,7 +15,7 @@ using namespace tf::sim;
 
 namespace {
 
-// Volume under a height field's first `faces` triangles down to z = 0 (exact for linear faces).
+// Volume under a height field's triangles down to z = z0 (exact for linear faces).
 double volume_under(const Mesh& m, double z0) {
   double v = 0;
   for (Eigen::Index f = 0; f < m.F.rows(); ++f) {
@@ -39,7 +39,9 @@ std::string error_of(const std::function<void()>& f) {
 TEST(MoldCheck, ReliefMoldsAreClosedWithTheVolumeOfTheSolidUnderIt) {
   Mesh relief = make_relief_surface(0.15, 0.02, 30);
   relief.V.col(2).array() -= relief.V.col(2).minCoeff();  // placed: lowest point on z = 0
-  const double model = volume_under(relief, 0.0);
+  // The ripples reach z = 0 inside the rim: the solid gets a 2 mm plinth under the relief.
+  const double plinth = 2e-3;
+  const double model = volume_under(relief, 0.0) + plinth * 0.15 * 0.15;
   MoldOptions o;
   const MoldResult neg = make_negative_mold(relief, o);
   const MoldResult pos = make_positive_mold(relief, o);
@@ -47,7 +49,7 @@ TEST(MoldCheck, ReliefMoldsAreClosedWithTheVolumeOfTheSolidUnderIt) {
   EXPECT_TRUE(is_closed_solid(pos.mesh));
   const Bounds b = bounds(relief.V);
   const double wall = 3e-3, base = 3e-3, margin = 5e-3;
-  const double box = (b.size().x() + 2 * wall) * (b.size().y() + 2 * wall) * (b.size().z() + base);
+  const double box = (b.size().x() + 2 * wall) * (b.size().y() + 2 * wall) * (b.size().z() + plinth + base);
   const double plate = (b.size().x() + 2 * margin) * (b.size().y() + 2 * margin) * base;
   EXPECT_NEAR(neg.volume_m3, box - model, 1e-3 * (box - model));
   EXPECT_NEAR(pos.volume_m3, model + plate, 1e-3 * (model + plate));

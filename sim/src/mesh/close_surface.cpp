@@ -15,6 +15,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <sstream>
 #include <vector>
 
@@ -46,6 +47,21 @@ bool build_surface_mesh(const Mesh& m, SM& sm) {
     if (sm.add_face(a, b, c) == SM::null_face()) return false;
   }
   return true;
+}
+
+// CGAL's hole filling on the border cycle at h; the new triangles (vertex indices), none when
+// it failed.
+std::vector<Eigen::Vector3i> fill_hole(SM& sm, SM::Halfedge_index h) {
+  std::vector<SM::Face_index> nf;
+  PMP::triangulate_hole(sm, h, std::back_inserter(nf));
+  std::vector<Eigen::Vector3i> out;
+  for (SM::Face_index f : nf) {
+    Eigen::Vector3i t;
+    int k = 0;
+    for (SM::Vertex_index v : CGAL::vertices_around_face(sm.halfedge(f), sm)) t[k++] = static_cast<int>(v.idx());
+    out.push_back(t);
+  }
+  return out;
 }
 
 // The loop's vertices in border-halfedge order (a border halfedge runs against its face).
@@ -157,9 +173,28 @@ RimResult close_rim(Mesh& out, const std::vector<int>& loop, double base_z) {
   return r;
 }
 
+// The faces over only the vertices they use (CGAL's volume tests need no isolated vertices).
+Mesh used_part(const Mesh& m) {
+  std::vector<int> map(static_cast<size_t>(m.V.rows()), -1);
+  int n = 0;
+  Mesh out;
+  out.F = m.F;
+  for (Eigen::Index f = 0; f < m.F.rows(); ++f)
+    for (int k = 0; k < 3; ++k) {
+      int& i = map[static_cast<size_t>(m.F(f, k))];
+      if (i < 0) i = n++;
+      out.F(f, k) = i;
+    }
+  out.V.resize(n, 3);
+  for (Eigen::Index v = 0; v < m.V.rows(); ++v)
+    if (map[static_cast<size_t>(v)] >= 0) out.V.row(map[static_cast<size_t>(v)]) = m.V.row(v);
+  return out;
+}
+
 // Closed, free of self-intersections and bounding a volume, or the first thing that is not.
-std::string solid_problem(const Mesh& m) {
+std::string solid_problem(const Mesh& mesh) {
   SM sm;
+  const Mesh m = used_part(mesh);
   if (!build_surface_mesh(m, sm)) return "the closed surface is not manifold";
   if (!CGAL::is_closed(sm)) return "the surface is still open";
   if (PMP::does_self_intersect<CGAL::Parallel_if_available_tag>(sm)) return "the closing cuts through the surface";
@@ -254,16 +289,10 @@ SurfaceClosing close_open_surface(const Mesh& placed, const CloseSurfaceOptions&
   std::vector<Eigen::Vector3i> filled;
   for (size_t i = 0; i < cycles.size(); ++i) {
     if (static_cast<int>(i) == rim) continue;
-    std::vector<SM::Face_index> nf;
-    PMP::triangulate_hole(sm, cycles[i], std::back_inserter(nf));
+    const std::vector<Eigen::Vector3i> nf = fill_hole(sm, cycles[i]);
     if (nf.empty()) return refuse("CGAL could not fill a hole of " + std::to_string(loops[i].size()) + " edges",
                                   "close it in a modeller");
-    for (SM::Face_index f : nf) {
-      Eigen::Vector3i t;
-      int k = 0;
-      for (SM::Vertex_index v : CGAL::vertices_around_face(sm.halfedge(f), sm)) t[k++] = static_cast<int>(v.idx());
-      filled.push_back(t);
-    }
+    filled.insert(filled.end(), nf.begin(), nf.end());
     ++c.holes_filled;
     c.hole_edges_filled += static_cast<int>(loops[i].size());
   }
@@ -277,12 +306,17 @@ SurfaceClosing close_open_surface(const Mesh& placed, const CloseSurfaceOptions&
   c.kind = SurfaceKind::kHoles;
   if (rim >= 0) {
     const std::vector<int>& loop = loops[static_cast<size_t>(rim)];
-    const double zmin = c.mesh.V.col(2).minCoeff();
+    double zmin = std::numeric_limits<double>::infinity();  // of the vertices in use
+    for (Eigen::Index f = 0; f < c.mesh.F.rows(); ++f)
+      for (int k = 0; k < 3; ++k) zmin = std::min(zmin, c.mesh.V(c.mesh.F(f, k), 2));
     std::vector<char> on_rim(static_cast<size_t>(c.mesh.V.rows()), 0);
     for (int v : loop) on_rim[static_cast<size_t>(v)] = 1;
     bool touches = false;  // does the surface reach the base plane away from its rim?
-    for (Eigen::Index v = 0; v < placed.V.rows() && !touches; ++v)
-      touches = !on_rim[static_cast<size_t>(v)] && c.mesh.V(v, 2) <= zmin + kOnPlane;
+    for (Eigen::Index f = 0; f < c.mesh.F.rows() && !touches; ++f)
+      for (int k = 0; k < 3; ++k) {
+        const int v = c.mesh.F(f, k);
+        touches |= !on_rim[static_cast<size_t>(v)] && c.mesh.V(v, 2) <= zmin + kOnPlane;
+      }
     const double base_z = touches ? zmin - o.plinth_mm * 1e-3 : zmin;
     Mesh with_rim = c.mesh;
     const RimResult rr = close_rim(with_rim, loop, base_z);
@@ -307,15 +341,7 @@ SurfaceClosing close_open_surface(const Mesh& placed, const CloseSurfaceOptions&
     } else if (static_cast<int>(loop.size()) <= o.max_hole_edges) {
       // A skirt down from a rim the surface hangs below (an open box's top) cuts through it;
       // a small such loop is a hole after all.
-      std::vector<SM::Face_index> nf;
-      PMP::triangulate_hole(sm, cycles[static_cast<size_t>(rim)], std::back_inserter(nf));
-      std::vector<Eigen::Vector3i> cap;
-      for (SM::Face_index f : nf) {
-        Eigen::Vector3i t;
-        int k = 0;
-        for (SM::Vertex_index v : CGAL::vertices_around_face(sm.halfedge(f), sm)) t[k++] = static_cast<int>(v.idx());
-        cap.push_back(t);
-      }
+      const std::vector<Eigen::Vector3i> cap = fill_hole(sm, cycles[static_cast<size_t>(rim)]);
       if (cap.empty()) return refuse("CGAL could not fill its " + std::to_string(loop.size()) + "-edge opening", "close it in a modeller");
       append_faces(c.mesh, cap);
       ++c.holes_filled;

@@ -205,6 +205,12 @@ Mesh checked(Mesh mold, double expected_m3, const MoldOptions& o, const std::str
              const ProgressFn& progress) {
   if (o.tamper_before_check) o.tamper_before_check(mold);
   report(progress, "mold: checking the " + which + " mold", 0.0);
+  // Corefinement decides exactly but rounds its new points to doubles: where an edge of one
+  // operand meets an edge of the other (a vent's 24-gon against a 48-sided pit floor), the
+  // rounded result can cross itself by round-off. That alone is resolved by autorefinement
+  // (clean_solid) once; anything else (open, inside out, wrong volume) is refused as built.
+  const std::vector<std::string> problems = solid_problems(mold);
+  if (problems.size() == 1 && problems.front() == "self-intersecting") mold = clean_solid(mold, what);
   check_mold(mold, expected_m3, which, what);
   report(progress, "mold: checking the " + which + " mold", 1.0);
   return mold;

@@ -456,6 +456,8 @@ Mesh solid_union(const Mesh& a, const Mesh& b, const ProgressFn& progress, const
 std::vector<std::string> solid_problems(const Mesh& mesh) {
   std::vector<std::string> p;
   Soup s = to_soup(mesh, "mold");
+  // Points no face uses would be isolated vertices, which CGAL's volume test does not accept.
+  PMP::remove_isolated_points_in_polygon_soup(s.points, s.polygons);
   if (!PMP::is_polygon_soup_a_polygon_mesh(s.polygons)) {
     p.push_back("its faces do not form one oriented manifold surface (an edge shared by more than two faces, "
                 "or faces wound against their neighbours)");
