@@ -87,10 +87,31 @@ int main(int argc, char** argv) {
       const auto t0 = std::chrono::steady_clock::now();
       last = tf::sim::simulate_forming(mold, tf::sim::Params{}, o);
       wall.push_back(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
-      std::printf("  run %d: %d triangles, wall %.2f s, CPU %.2f s, %d factorisations, load average %.2f -> %.2f\n",
+      std::printf("  run %d: %d triangles, wall %.2f s, CPU %.2f s, %d factorisations (%d shifted), %d fresh Hessians, "
+                  "%d symbolic analyses, %d rejected steps, load average %.2f -> %.2f\n",
                   r + 1, static_cast<int>(last.F.rows()), wall.back(), cpu_seconds() - cpu0,
-                  last.timings.factorizations, load0, load_average());
+                  last.timings.factorizations, last.timings.shifted_factorizations, last.timings.fresh_hessians,
+                  last.timings.symbolic_analyses, last.timings.rejected_steps, load0, load_average());
       std::fflush(stdout);
+    }
+    {
+      // The faces whose corners are all glued: their thinnest edge and thickest face (a
+      // crushed glued face is short and thick, issue 9).
+      double min_edge = 1e9, max_h = 0, min_h = 1e9;
+      for (Eigen::Index f = 0; f < last.F.rows(); ++f) {
+        bool all = true;
+        for (int k = 0; k < 3; ++k) all &= last.state[last.F(f, k)] == tf::sim::VertexState::kGlued;
+        if (!all) continue;
+        for (int k = 0; k < 3; ++k)
+          min_edge = std::min(min_edge, (last.formed.row(last.F(f, k)) - last.formed.row(last.F(f, (k + 1) % 3))).norm());
+        max_h = std::max(max_h, last.thickness_m[f]);
+        min_h = std::min(min_h, last.thickness_m[f]);
+      }
+      std::printf("  glued faces: shortest edge %.3f mm, thickness %.4f to %.4f mm; all faces %.4f to %.4f mm; "
+                  "%d contact re-solves, %d bounded vacuum steps, %d collapse refusals\n",
+                  min_edge * 1e3, min_h * 1e3, max_h * 1e3, last.thickness_m.minCoeff() * 1e3,
+                  last.thickness_m.maxCoeff() * 1e3, last.timings.contact_resolves, last.timings.bounded_steps,
+                  last.timings.collapse_refusals);
     }
     for (const auto& p : last.phases)
       std::printf("  phase %-10s %8.4f s simulated, %5d steps, %5d Newton iterations, %7.2f s wall\n", p.name.c_str(),
@@ -109,6 +130,25 @@ int main(int argc, char** argv) {
     rusage ru{};
     getrusage(RUSAGE_SELF, &ru);
     int newton = 0, steps = 0;
+    {
+      // The faces whose corners are all glued: their thinnest edge and thickest face (a
+      // crushed glued face is short and thick, issue 9).
+      double min_edge = 1e9, max_h = 0, min_h = 1e9;
+      for (Eigen::Index f = 0; f < last.F.rows(); ++f) {
+        bool all = true;
+        for (int k = 0; k < 3; ++k) all &= last.state[last.F(f, k)] == tf::sim::VertexState::kGlued;
+        if (!all) continue;
+        for (int k = 0; k < 3; ++k)
+          min_edge = std::min(min_edge, (last.formed.row(last.F(f, k)) - last.formed.row(last.F(f, (k + 1) % 3))).norm());
+        max_h = std::max(max_h, last.thickness_m[f]);
+        min_h = std::min(min_h, last.thickness_m[f]);
+      }
+      std::printf("  glued faces: shortest edge %.3f mm, thickness %.4f to %.4f mm; all faces %.4f to %.4f mm; "
+                  "%d contact re-solves, %d bounded vacuum steps, %d collapse refusals\n",
+                  min_edge * 1e3, min_h * 1e3, max_h * 1e3, last.thickness_m.minCoeff() * 1e3,
+                  last.thickness_m.maxCoeff() * 1e3, last.timings.contact_resolves, last.timings.bounded_steps,
+                  last.timings.collapse_refusals);
+    }
     for (const auto& p : last.phases) newton += p.newton_iterations, steps += p.steps;
     const auto& t = last.timings;
     std::printf("%9ld %9.2f %9.2f %9.2f %9.2f %9.3f %9.2f %9.0f %7d %6d %s\n", static_cast<long>(last.F.rows()),

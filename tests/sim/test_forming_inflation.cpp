@@ -47,7 +47,7 @@ double static_sag(Sheet s, const std::vector<bool>& fixed, double pressure_pa, c
     }
     const double moved = (x1 - x).cwiseAbs().maxCoeff();
     x = x1;
-    ctl.accepted(r.newton_iterations);
+    ctl.accepted();
     if (moved < 1e-9 && ctl.dt >= 1.0) break;
   }
   double H = 0;

@@ -172,3 +172,38 @@ TEST(ThicknessScale, OneCrushedFaceDoesNotStretchTheBar) {
   EXPECT_LE(sc.clipped_faces, 6);
   EXPECT_DOUBLE_EQ(sc.min_mm, 0.2);  // thin spots are never clipped
 }
+
+// Issue 10: a vacuum too weak to pull the draped sheet onto the mold leaves most of it free.
+// The phase must end once no vertex has glued for the stall time, with the reason, not at
+// vacuum_max_time_s, also when far more than 1 % of the sheet is still free.
+TEST(FormingStall, AStalledContactFrontEndsTheVacuumPhaseWithTheReason) {
+  Mesh mold;
+  mold.V.resize(5, 3);
+  mold.V << -0.03, -0.03, 0, 0.03, -0.03, 0, 0.03, 0.03, 0, -0.03, 0.03, 0, 0, 0, 0.03;
+  mold.F.resize(6, 3);
+  mold.F << 0, 1, 4, 1, 2, 4, 2, 3, 4, 3, 0, 4, 0, 2, 1, 0, 3, 2;
+  Params p;
+  p.sheet_width_mm = 120;
+  p.sheet_length_mm = 130;
+  p.chamber_depth_mm = 60;
+  p.relaxation_time_s = 0.1;
+  p.vacuum_pressure_kpa = 0.2;  // against Y h = 2750 N/m: the sheet barely moves
+  p.vacuum_max_time_s = 5;
+  SimulationOptions o;
+  o.target_triangles = 300;
+  o.vacuum_stall_crossings = 5;
+  const double stall = vacuum_stall_time_s(p, o);
+  EXPECT_NEAR(stall, 5 * std::sqrt(2 * 0.06 * 1330 * 1e-3 / 200), 1e-12);
+  const FormingResult r = simulate_forming(mold, p, o);
+  ASSERT_TRUE(r.completed) << r.termination;
+  int free = 0;
+  for (auto s : r.state) free += s == VertexState::kFree;
+  EXPECT_GT(100 * free, static_cast<int>(r.state.size())) << "the case must leave more than 1 % free";
+  EXPECT_EQ(r.termination.rfind("the contact front stalled: " + std::to_string(free) + " of ", 0), 0u)
+      << r.termination;
+  ASSERT_EQ(r.phases.size(), 3u);
+  EXPECT_GE(r.phases[2].simulated_time_s, stall - 1e-9);
+  // The stall clock restarts at each gluing; the phase ends within seconds, not at 5 s.
+  EXPECT_LT(r.phases[2].simulated_time_s, 1.0) << "ended by the stall, not at vacuum_max_time_s";
+  EXPECT_FALSE(r.warnings.empty());
+}

@@ -69,7 +69,7 @@ Eigen::VectorXd run(const SpringSheet& s, double T, double k, LinearSolverKind k
     x = x1;
     t += dt;
     ++n;
-    ctl.accepted(r.newton_iterations);
+    ctl.accepted();
   }
   if (steps) *steps = n;
   return x;

@@ -46,7 +46,7 @@ Eigen::VectorXd hinge_stiffnesses(const Sheet& sheet, double youngs_modulus_pa, 
 
 double evaluate_bending_hinges(const std::vector<Hinge>& hinges, std::span<const HingeSprings> springs,
                                const Eigen::VectorXd& x, Eigen::VectorXd* grad, Triplets* hess, bool project,
-                               HingePsd psd) {
+                               HingePsd psd, const std::vector<bool>* fixed) {
   const int nh = static_cast<int>(hinges.size());
   for (const HingeSprings& s : springs)
     if (!s.rest_angle || s.rest_angle->size() != nh || s.stiffness.size() != nh)
@@ -86,7 +86,7 @@ double evaluate_bending_hinges(const std::vector<Hinge>& hinges, std::span<const
     }
     return energy;
   };
-  return detail::assemble_elements<12>(nh, vertices, kernel, grad, hess);
+  return detail::assemble_elements<12>(nh, vertices, kernel, grad, hess, fixed);
 }
 
 BendingEnergy::BendingEnergy(const Sheet& sheet, const Params& params, HingePsd psd)
@@ -102,7 +102,7 @@ HingeSprings BendingEnergy::springs() const {
 double BendingEnergy::evaluate(const Eigen::VectorXd& x, Eigen::VectorXd* grad, Triplets* hess,
                                bool project) const {
   const HingeSprings s[1] = {springs()};
-  return evaluate_bending_hinges(sheet_.hinges, s, x, grad, hess, project, psd_);
+  return evaluate_bending_hinges(sheet_.hinges, s, x, grad, hess, project, psd_, fixed_vertices());
 }
 
 }  // namespace tf::sim

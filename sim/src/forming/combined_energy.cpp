@@ -14,7 +14,8 @@ CombinedMembraneEnergy::CombinedMembraneEnergy(const MembraneEnergy& elastic, co
 double CombinedMembraneEnergy::evaluate(const Eigen::VectorXd& x, Eigen::VectorXd* grad, Triplets* hess,
                                         bool project) const {
   const FaceSprings s[2] = {elastic_.springs(), viscous_.springs()};
-  return evaluate_membrane_faces(elastic_.sheet().F, s, elastic_.poisson_ratio(), x, grad, hess, project);
+  return evaluate_membrane_faces(elastic_.sheet().F, s, elastic_.poisson_ratio(), x, grad, hess, project,
+                                 fixed_vertices());
 }
 
 CombinedBendingEnergy::CombinedBendingEnergy(const BendingEnergy& elastic, const ViscousBendingEnergy& viscous)
@@ -26,7 +27,8 @@ CombinedBendingEnergy::CombinedBendingEnergy(const BendingEnergy& elastic, const
 double CombinedBendingEnergy::evaluate(const Eigen::VectorXd& x, Eigen::VectorXd* grad, Triplets* hess,
                                        bool project) const {
   const HingeSprings s[2] = {elastic_.springs(), viscous_.springs()};
-  return evaluate_bending_hinges(elastic_.sheet().hinges, s, x, grad, hess, project, elastic_.psd());
+  return evaluate_bending_hinges(elastic_.sheet().hinges, s, x, grad, hess, project, elastic_.psd(),
+                                 fixed_vertices());
 }
 
 std::vector<const EnergyTerm*> combine_elastic_and_viscous_terms(const std::vector<const EnergyTerm*>& terms,

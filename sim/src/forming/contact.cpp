@@ -2,6 +2,8 @@
 
 #include <embree3/rtcore.h>
 
+#include <Eigen/Geometry>
+
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -67,23 +69,32 @@ struct MoldContact::Impl {
   struct QueryState {
     const Impl* impl;
     Eigen::Vector3d p;
+    unsigned only_geom = RTC_INVALID_GEOMETRY_ID;  // search this geometry only (invalid: all)
+    // With side != 0, only triangles that `from` sees on that side of their orientation.
+    Eigen::Vector3d from{0, 0, 0};
+    int side = 0;
     double best = std::numeric_limits<double>::infinity();
     Eigen::Vector3d closest{0, 0, 0};
     unsigned geom = RTC_INVALID_GEOMETRY_ID;
+    unsigned prim = RTC_INVALID_GEOMETRY_ID;
   };
 
   static bool point_query(RTCPointQueryFunctionArguments* args) {
     auto* st = static_cast<QueryState*>(args->userPtr);
+    if (st->only_geom != RTC_INVALID_GEOMETRY_ID && args->geomID != st->only_geom) return false;
     const Vertices& Vg = st->impl->V[args->geomID];
     const Faces& Fg = st->impl->F[args->geomID];
     const unsigned f = args->primID;
-    const Eigen::Vector3d q = closest_point_on_triangle(st->p, Vg.row(Fg(f, 0)).transpose(),
-                                                        Vg.row(Fg(f, 1)).transpose(), Vg.row(Fg(f, 2)).transpose());
+    const Eigen::Vector3d v0 = Vg.row(Fg(f, 0)).transpose(), v1 = Vg.row(Fg(f, 1)).transpose(),
+                          v2 = Vg.row(Fg(f, 2)).transpose();
+    const Eigen::Vector3d q = closest_point_on_triangle(st->p, v0, v1, v2);
+    if (st->side != 0 && ((st->from - q).dot((v1 - v0).cross(v2 - v0)) > 0 ? 1 : -1) != st->side) return false;
     const double d = (q - st->p).norm();
     if (d < st->best) {
       st->best = d;
       st->closest = q;
       st->geom = args->geomID;
+      st->prim = f;
       if (d < args->query->radius) {
         args->query->radius = static_cast<float>(d);
         return true;
@@ -170,7 +181,43 @@ bool MoldContact::ray_hits(const Eigen::Vector3d& origin, const Eigen::Vector3d&
   return rh.hit.geomID != RTC_INVALID_GEOMETRY_ID && rh.hit.geomID != impl_->wall_geom;
 }
 
-ContactHit MoldContact::first_contact(const Eigen::Vector3d& a, const Eigen::Vector3d& b, double offset) const {
+bool MoldContact::project_onto(unsigned geom, unsigned prim, const Eigen::Vector3d& p, const Eigen::Vector3d& from,
+                               Eigen::Vector3d* q, Eigen::Vector3d* side_normal) const {
+  // The side of the hit triangle `from` is on: a geometry is consistently oriented, so the
+  // triangles facing `from` the same way are the surface it approached (not, say, the far
+  // face of a wall thinner than the offset).
+  const Vertices& Vh = impl_->V[geom];
+  const Faces& Fh = impl_->F[geom];
+  const Eigen::Vector3d h0 = Vh.row(Fh(prim, 0)), h1 = Vh.row(Fh(prim, 1)), h2 = Vh.row(Fh(prim, 2));
+  const int side = (from - h0).dot((h1 - h0).cross(h2 - h0)) > 0 ? 1 : -1;
+  RTCPointQuery pq;
+  pq.x = static_cast<float>(p.x());
+  pq.y = static_cast<float>(p.y());
+  pq.z = static_cast<float>(p.z());
+  pq.time = 0;
+  pq.radius = std::numeric_limits<float>::infinity();
+  RTCPointQueryContext ctx;
+  rtcInitPointQueryContext(&ctx);
+  Impl::QueryState st{impl_.get(), p, geom, from, side};
+  rtcPointQuery(impl_->scene, &pq, &ctx, &Impl::point_query, &st);
+  if (st.geom == RTC_INVALID_GEOMETRY_ID) return false;
+  const Vertices& V = impl_->V[st.geom];
+  const Faces& F = impl_->F[st.geom];
+  const Eigen::Vector3d v0 = V.row(F(st.prim, 0)), v1 = V.row(F(st.prim, 1)), v2 = V.row(F(st.prim, 2));
+  Eigen::Vector3d n = (v1 - v0).cross(v2 - v0);
+  if (!(n.norm() > 0)) return false;
+  n.normalize();
+  if (n.dot(from - st.closest) < 0) n = -n;  // the side the vertex came from
+  *q = st.closest;
+  // Off a face's interior (an edge or a corner of the mold), the offset surface is round: the
+  // direction from the closest point to p when p is on the near side.
+  const Eigen::Vector3d d = p - st.closest;
+  *side_normal = (d.dot(n) > 0 && d.norm() > 1e-12) ? Eigen::Vector3d(d.normalized()) : n;
+  return true;
+}
+
+ContactHit MoldContact::first_contact(const Eigen::Vector3d& a, const Eigen::Vector3d& b, double offset,
+                                      bool project_end) const {
   ContactHit h;
   const Eigen::Vector3d d = b - a;
   const double len = d.norm();
@@ -193,6 +240,14 @@ ContactHit MoldContact::first_contact(const Eigen::Vector3d& a, const Eigen::Vec
         h.fraction = s / len;
         h.point = a + s * dir;
         h.on_plate = rh.hit.geomID == impl_->plate_geom;
+        if (project_end) {
+          // The ray chose the surface; the vertex glues where its end-of-step position
+          // projects onto that surface's offset, on the side it came from. Gluing at each
+          // path's own crossing put neighbours closer than their spacing wherever paths
+          // converge (creases, oblique walls) and crushed the faces between them (issue 9).
+          Eigen::Vector3d q, nq;
+          if (project_onto(rh.hit.geomID, rh.hit.primID, b, a, &q, &nq)) h.point = q + offset * nq;
+        }
         return h;
       }
     }

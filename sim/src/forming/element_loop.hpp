@@ -18,39 +18,58 @@ namespace tf::sim::detail {
 
 // kernel(e, Vec* grad_or_null, Mat* hess_or_null) -> energy of element e;
 // vertices(e) -> std::array<int, N / 3> of the element's vertex indices.
+// fixed (size: vertices, or null): skip every element whose vertices are all fixed
+// (EnergyTerm::set_fixed_vertices): the triplets then cover only the elements with a free
+// vertex, in element order, and the energy omits the skipped elements' constant part.
 template <int N, class Vertices, class Kernel>
 double assemble_elements(int count, const Vertices& vertices, const Kernel& kernel, Eigen::VectorXd* grad,
-                         Triplets* hess) {
+                         Triplets* hess, const std::vector<bool>* fixed = nullptr) {
   using Vec = Eigen::Matrix<double, N, 1>;
   using Mat = Eigen::Matrix<double, N, N>;
   constexpr int kV = N / 3;
-  std::vector<double> energy(static_cast<size_t>(count));
-  std::vector<Vec, Eigen::aligned_allocator<Vec>> g(grad ? static_cast<size_t>(count) : 0);
+  // The elements to evaluate: all, or those with a free vertex.
+  std::vector<int> subset;
+  if (fixed) {
+    subset.reserve(static_cast<size_t>(count));
+    for (int e = 0; e < count; ++e) {
+      const std::array<int, kV> v = vertices(e);
+      for (int a = 0; a < kV; ++a)
+        if (!(*fixed)[v[a]]) {
+          subset.push_back(e);
+          break;
+        }
+    }
+  }
+  const int n = fixed ? static_cast<int>(subset.size()) : count;
+  auto element = [&](int i) { return fixed ? subset[i] : i; };
+  std::vector<double> energy(static_cast<size_t>(n));
+  std::vector<Vec, Eigen::aligned_allocator<Vec>> g(grad ? static_cast<size_t>(n) : 0);
   const size_t offset = hess ? hess->size() : 0;
-  if (hess) hess->resize(offset + static_cast<size_t>(count) * N * N);
-  tbb::parallel_for(tbb::blocked_range<int>(0, count, 128), [&](const tbb::blocked_range<int>& r) {
+  if (hess) hess->resize(offset + static_cast<size_t>(n) * N * N);
+  tbb::parallel_for(tbb::blocked_range<int>(0, n, 128), [&](const tbb::blocked_range<int>& r) {
     Vec ge;
     Mat He;
-    for (int e = r.begin(); e != r.end(); ++e) {
-      energy[e] = kernel(e, grad ? &ge : nullptr, hess ? &He : nullptr);
-      if (grad) g[e] = ge;
+    for (int i = r.begin(); i != r.end(); ++i) {
+      const int e = element(i);
+      energy[i] = kernel(e, grad ? &ge : nullptr, hess ? &He : nullptr);
+      if (grad) g[i] = ge;
       if (hess) {
         const std::array<int, kV> v = vertices(e);
-        auto* out = hess->data() + offset + static_cast<size_t>(e) * N * N;
+        auto* out = hess->data() + offset + static_cast<size_t>(i) * N * N;
         for (int a = 0; a < kV; ++a)
           for (int b = 0; b < kV; ++b)
-            for (int i = 0; i < 3; ++i)
-              for (int j = 0; j < 3; ++j)
-                *out++ = Eigen::Triplet<double>(3 * v[a] + i, 3 * v[b] + j, He(3 * a + i, 3 * b + j));
+            for (int c = 0; c < 3; ++c)
+              for (int d = 0; d < 3; ++d)
+                *out++ = Eigen::Triplet<double>(3 * v[a] + c, 3 * v[b] + d, He(3 * a + c, 3 * b + d));
       }
     }
   });
   double total = 0;
-  for (int e = 0; e < count; ++e) total += energy[e];
+  for (int i = 0; i < n; ++i) total += energy[i];
   if (grad) {
-    for (int e = 0; e < count; ++e) {
-      const std::array<int, kV> v = vertices(e);
-      for (int a = 0; a < kV; ++a) grad->segment<3>(3 * v[a]) += g[e].template segment<3>(3 * a);
+    for (int i = 0; i < n; ++i) {
+      const std::array<int, kV> v = vertices(element(i));
+      for (int a = 0; a < kV; ++a) grad->segment<3>(3 * v[a]) += g[i].template segment<3>(3 * a);
     }
   }
   return total;

@@ -137,7 +137,7 @@ double VacuumEnergy::evaluate(const Eigen::VectorXd& x, Eigen::VectorXd* grad, T
         }
     return p6 * y0.dot(y1.cross(y2));
   };
-  return detail::assemble_elements<9>(sheet_.num_faces(), vertices, kernel, grad, hess);
+  return detail::assemble_elements<9>(sheet_.num_faces(), vertices, kernel, grad, hess, fixed_vertices());
 }
 
 }  // namespace tf::sim

@@ -132,6 +132,7 @@ FormingResult simulate_forming(const Mesh& mold, const Params& params, const Sim
   const bool viscous = params.viscosity_s > 0;
 
   const double mold_top = placed.V.col(2).maxCoeff();
+  const double spacing = std::sqrt(sheet.rest_sq_len.mean());  // mean lattice edge length
   const double lift = platform_lift_m(params);
   const double raise_time = lift / params.raise_speed_m_per_s;
   res.final_mold_lift_m = lift;
@@ -163,6 +164,7 @@ FormingResult simulate_forming(const Mesh& mold, const Params& params, const Sim
 
   double t = 0;
   bool stopped = false;
+  bool last_rejected = false;
   double dt_carry = 1e-3;
   for (const Phase& ph : phases) {
     if (stopped) break;
@@ -184,7 +186,10 @@ FormingResult simulate_forming(const Mesh& mold, const Params& params, const Sim
           last_free = nfree;
           last_gluing_t = t;
         }
-        if (t - last_gluing_t >= stall_time_s && 100 * nfree <= nv) {
+        // However many are still free: a contact front that has not advanced for 100 chamber
+        // crossings will not (a web, a fold, a region the mold cannot reach), and the rest of
+        // vacuum_max_time_s would only let them creep (issue 10: a relief ran 168 s this way).
+        if (t - last_gluing_t >= stall_time_s) {
           stalled_free = nfree;
           break;
         }
@@ -211,7 +216,10 @@ FormingResult simulate_forming(const Mesh& mold, const Params& params, const Sim
           if (sheet.state[v] == VertexState::kFree) lowest = std::min(lowest, x[3 * v + 2]);
         const double gap = lowest - mold_lift(t) - mold_top;
         ctl.dt_max = std::max(options.max_raise_step_m, 0.5 * gap) / params.raise_speed_m_per_s;
-        ctl.dt = std::min(std::max(ctl.dt, 0.5 * ctl.dt_max), ctl.dt_max);
+        // Jump to half the (grown) limit after an accepted step only: after a rejected one the
+        // halved step must stand, or a step that cannot converge is retried forever.
+        if (!last_rejected) ctl.dt = std::max(ctl.dt, 0.5 * ctl.dt_max);
+        ctl.dt = std::min(ctl.dt, ctl.dt_max);
       }
       const double dt = std::min(ctl.dt, t_end - t);
       const double lift0 = mold_lift(t), lift1 = mold_lift(t + dt);
@@ -248,6 +256,7 @@ FormingResult simulate_forming(const Mesh& mold, const Params& params, const Sim
         r.failure = e.what();
       }
       rep.newton_iterations += r.newton_iterations;
+      last_rejected = !r.converged;
       if (!r.converged) {
         ++res.timings.rejected_steps;
         if (!ctl.rejected()) {
@@ -257,20 +266,79 @@ FormingResult simulate_forming(const Mesh& mold, const Params& params, const Sim
         }
         continue;
       }
-      // Contact: each free vertex's motion in the mold's frame, against the offset surfaces.
+      // Vacuum onset: the free sheet accelerates at ~6e4 m/s^2; a step that moves a vertex
+      // more than one lattice spacing is redone shorter, so contact spreads at the mesh's
+      // resolution instead of 94 % of the sheet gluing in one step (issue 9).
+      if (ph.vacuum && options.max_vacuum_move_spacings > 0) {
+        double moved = 0;
+        for (int v = 0; v < nv; ++v)
+          if (sheet.state[v] == VertexState::kFree)
+            moved = std::max(moved, (x1.segment<3>(3 * v) - x.segment<3>(3 * v)).norm());
+        const double bound = options.max_vacuum_move_spacings * spacing;
+        if (moved > bound && ctl.dt * 0.5 >= ctl.dt_min) {
+          ++res.timings.rejected_steps;
+          ++res.timings.bounded_steps;
+          ctl.dt = std::max(ctl.dt_min, ctl.dt * std::max(0.1, 0.9 * bound / moved));
+          last_rejected = true;
+          continue;
+        }
+      }
+      // Contact: each free vertex's motion in the mold's frame, against the offset surfaces;
+      // then the step again with the new contacts prescribed, so that the free sheet around
+      // them sees the mold (up to kContactPasses solves; a re-solve that fails keeps the last).
       const auto tc = Clock::now();
       const Eigen::VectorXd hv = vertex_thickness(sheet);
-      for (int v = 0; v < nv; ++v) {
-        if (sheet.state[v] != VertexState::kFree) continue;
-        const Eigen::Vector3d a = x.segment<3>(3 * v) - Eigen::Vector3d(0, 0, lift0);
-        const Eigen::Vector3d b = x1.segment<3>(3 * v) - Eigen::Vector3d(0, 0, lift1);
-        const ContactHit hit = contact.first_contact(a, b, 0.5 * hv[v]);
-        if (!hit.hit) continue;
-        sheet.state[v] = VertexState::kGlued;
-        glued_at[v] = hit.point;
-        x1.segment<3>(3 * v) = hit.point + Eigen::Vector3d(0, 0, lift1);
+      const std::vector<VertexState> state_before = sheet.state;
+      std::vector<int> newly_glued;
+      for (int pass = 0;; ++pass) {
+        int newly = 0;
+        for (int v = 0; v < nv; ++v) {
+          if (sheet.state[v] != VertexState::kFree) continue;
+          const Eigen::Vector3d a = x.segment<3>(3 * v) - Eigen::Vector3d(0, 0, lift0);
+          const Eigen::Vector3d b = x1.segment<3>(3 * v) - Eigen::Vector3d(0, 0, lift1);
+          const ContactHit hit = contact.first_contact(a, b, 0.5 * hv[v], options.glue_at_projection);
+          if (!hit.hit) continue;
+          sheet.state[v] = VertexState::kGlued;
+          glued_at[v] = hit.point;
+          x1.segment<3>(3 * v) = hit.point + Eigen::Vector3d(0, 0, lift1);
+          newly_glued.push_back(v);
+          ++newly;
+        }
+        if (newly == 0 || pass + 1 >= options.contact_passes) break;
+        std::vector<bool> fixed2(nv);
+        Eigen::VectorXd x_presc2 = x1;
+        for (int v = 0; v < nv; ++v) fixed2[v] = sheet.state[v] != VertexState::kFree;
+        Eigen::VectorXd x2;
+        StepResult r2;
+        try {
+          r2 = solver.step(x, vel, x_presc2, fixed2, dt, terms, &x2);
+        } catch (const Error&) {
+          r2.converged = false;
+        }
+        rep.newton_iterations += r2.newton_iterations;
+        ++res.timings.contact_resolves;
+        if (!r2.converged) break;
+        x1 = x2;
       }
       res.timings.contact_s += since(tc);
+      // A step whose gluing collapses or inverts a face (neighbours glued closer than the
+      // admissible-step bound allows) is refused and redone shorter.
+      bool collapsed = false;
+      for (int f = 0; options.refuse_collapsing_contact && f < sheet.num_faces() && !collapsed && !newly_glued.empty();
+           ++f) {
+        bool touched = false;
+        for (int k = 0; k < 3; ++k)
+          touched |= sheet.state[sheet.F(f, k)] == VertexState::kGlued && state_before[sheet.F(f, k)] == VertexState::kFree;
+        if (touched && !admissible.face_admissible(f, x1)) collapsed = true;
+      }
+      if (collapsed && ctl.dt * 0.5 >= ctl.dt_min) {
+        sheet.state = state_before;
+        ++res.timings.rejected_steps;
+        ++res.timings.collapse_refusals;
+        ctl.rejected();
+        last_rejected = true;
+        continue;
+      }
       const auto tu = Clock::now();
       try {
         update_after_step(sheet, x1, params, dt);
@@ -284,7 +352,7 @@ FormingResult simulate_forming(const Mesh& mold, const Params& params, const Sim
       x = x1;
       t += dt;
       ++rep.steps;
-      ctl.accepted(r.hessian_evaluations);
+      ctl.accepted();
       dt_carry = ctl.dt;
       const int nfree = count_free();
       report(progress, ph.name, ph.duration_s > 0 ? (t - t_start) / ph.duration_s : 1.0,
@@ -305,8 +373,9 @@ FormingResult simulate_forming(const Mesh& mold, const Params& params, const Sim
           held_free > 0
               ? "all free vertices glued but " + std::to_string(held_free) +
                     " on turned-over patches that the vacuum cannot pull onto the mold"
-              : std::to_string(stalled_free) + " of " + std::to_string(nv) + " vertices still free, none glued for " +
-                    fmt_time(stall_time_s) + " (wrinkles or webs held by their glued neighbours)";
+              : "the contact front stalled: " + std::to_string(stalled_free) + " of " + std::to_string(nv) +
+                    " vertices still free, none glued for " + fmt_time(stall_time_s) +
+                    " of vacuum (wrinkles, webs or folds held by their glued neighbours)";
       Eigen::Vector3d at = Eigen::Vector3d::Zero();
       for (int v = 0; v < nv; ++v)
         if (sheet.state[v] == VertexState::kFree) {
@@ -339,6 +408,8 @@ FormingResult simulate_forming(const Mesh& mold, const Params& params, const Sim
   res.timings.line_search_s = st.line_search_s;
   res.timings.factorizations = st.factorizations;
   res.timings.symbolic_analyses = st.symbolic_analyses;
+  res.timings.fresh_hessians = st.fresh_hessians;
+  res.timings.shifted_factorizations = st.shifted_factorizations;
   return res;
 }
 

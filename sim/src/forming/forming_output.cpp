@@ -1,5 +1,6 @@
 #include "tf/sim/forming/forming_output.hpp"
 
+#include <Eigen/Geometry>
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <sstream>
@@ -58,16 +59,18 @@ std::string forming_report_json(const FormingResult& r, const Params& params, co
   }
   j["phases"] = phases;
   j["wall_time_s"] = wall;
-  // Area-weighted mean over the flat sheet = total volume / total flat area.
+  // Mean over the formed surface: each face's thickness weighted by its formed area, i.e.
+  // total volume / total formed area (h0 times flat area / formed area). Weighted by the flat
+  // area, as before, it was neither h0 nor what gauging the part would give.
   double area = 0, vol = 0;
   for (int f = 0; f < r.F.rows(); ++f) {
-    const Eigen::Vector2d a = r.flat_mm.row(r.F(f, 0)), b = r.flat_mm.row(r.F(f, 1)), c = r.flat_mm.row(r.F(f, 2));
-    const double A = 0.5 * std::abs((b - a).x() * (c - a).y() - (b - a).y() * (c - a).x());
+    const Eigen::Vector3d a = r.formed.row(r.F(f, 0)), b = r.formed.row(r.F(f, 1)), c = r.formed.row(r.F(f, 2));
+    const double A = 0.5 * (b - a).cross(c - a).norm();
     area += A;
-    vol += A * r.thickness_m[f] * 1e3;
+    vol += A * r.thickness_m[f];
   }
   j["thickness_min_mm"] = r.thickness_m.size() ? r.thickness_m.minCoeff() * 1e3 : 0.0;
-  j["thickness_mean_mm"] = area > 0 ? vol / area : 0.0;
+  j["thickness_mean_mm"] = area > 0 ? vol / area * 1e3 : 0.0;
   j["thickness_max_mm"] = r.thickness_m.size() ? r.thickness_m.maxCoeff() * 1e3 : 0.0;
   j["contact_fraction"] = contact_fraction(r);
   j["final_mold_lift_mm"] = r.final_mold_lift_m * 1e3;
@@ -78,6 +81,11 @@ std::string forming_report_json(const FormingResult& r, const Params& params, co
                        {"post_step_updates", r.timings.update_s}};
   j["factorizations"] = r.timings.factorizations;
   j["symbolic_analyses"] = r.timings.symbolic_analyses;
+  j["fresh_hessians"] = r.timings.fresh_hessians;
+  j["shifted_factorizations"] = r.timings.shifted_factorizations;
+  j["contact_resolves"] = r.timings.contact_resolves;
+  j["bounded_vacuum_steps"] = r.timings.bounded_steps;
+  j["collapse_refusals"] = r.timings.collapse_refusals;
   j["rejected_steps"] = r.timings.rejected_steps;
   j["solver"] = {{"linear_solver", o.use_cholmod ? "cholmod_supernodal_llt" : "eigen_simplicial_ldlt"},
                  {"newton_tolerance_mm", o.newton_tolerance_m * 1e3},

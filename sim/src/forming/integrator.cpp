@@ -4,6 +4,9 @@
 
 #include <Eigen/CholmodSupport>
 #include <Eigen/SparseCholesky>
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+
 #include <algorithm>
 #include <chrono>
 #include <cstdint>
@@ -103,29 +106,38 @@ struct BackwardEulerSolver::Factorizer {
   }
 };
 
-// The reduced Hessian's lower triangle. The terms append their triplets in a fixed order, so
-// while the triplet sequence (checked by its count and a hash of its indices) and the free set
-// are unchanged, each triplet's slot in the compressed matrix is known and assembly is one
-// scatter pass instead of a sort (setFromTriplets) per Newton iteration.
+// The reduced Hessian's lower triangle, assembled from the terms' triplets. The terms append
+// their triplets in a fixed order that depends only on which terms there are, the sheet's
+// connectivity and which elements have a free vertex; so while the structural key (each
+// term's name and triplet count, the free numbering, and every 64th triplet's indices as a
+// check) is unchanged, each nonzero of the compressed matrix is the sum of a known list of
+// triplets. Assembly is then a parallel gather over the nonzeros (no sort, no hash over all
+// indices, no shared writes; each nonzero sums its triplets in their order, the same result on
+// any number of threads). The triplet buffer is kept across steps: a fresh Hessian writes
+// millions of triplets, and a buffer made per step cost ~0.8 M page faults on the 10K pyramid.
 struct BackwardEulerSolver::Assembly {
   SpMat H;
-  std::vector<int> red;        // free numbering the slots were made for
-  size_t count = 0;
-  std::uint64_t hash = 0;
-  std::vector<int> slot;       // per triplet: index into H's values, -1 when dropped
-  std::vector<int> diag_slot;  // per reduced coordinate
+  Triplets trip;                       // the terms' triplets, capacity kept across steps
+  std::vector<std::pair<std::string_view, size_t>> key_terms;  // structural key: term, triplets
+  std::vector<int> red;                // free numbering the lists were made for
+  std::vector<std::pair<int, int>> sample;  // every 64th triplet's (row, col)
+  std::vector<int> start;              // per nonzero: its triplets are list[start[j] .. start[j + 1])
+  std::vector<int> list;
+  std::vector<int> diag_slot;          // per reduced coordinate
   Triplets scratch;
+  bool valid = false;
+
+  static constexpr size_t kSampleStride = 64;
+  bool same_structure(const std::vector<std::pair<std::string_view, size_t>>& terms, const std::vector<int>& r,
+                      int m) const {
+    if (!valid || terms != key_terms || r != red || H.rows() != m) return false;
+    for (size_t k = 0, i = 0; k < trip.size(); k += kSampleStride, ++i)
+      if (sample[i].first != trip[k].row() || sample[i].second != trip[k].col()) return false;
+    return true;
+  }
 };
 
 namespace {
-std::uint64_t index_hash(const Triplets& trip) {
-  std::uint64_t h = 1469598103934665603ull;
-  for (const auto& t : trip) {
-    h ^= static_cast<std::uint64_t>(static_cast<std::uint32_t>(t.row())) << 32 | static_cast<std::uint32_t>(t.col());
-    h *= 1099511628211ull;
-  }
-  return h;
-}
 int find_slot(const SpMat& H, int row, int col) {
   const int* begin = H.innerIndexPtr() + H.outerIndexPtr()[col];
   const int* end = H.innerIndexPtr() + H.outerIndexPtr()[col + 1];
@@ -134,11 +146,12 @@ int find_slot(const SpMat& H, int row, int col) {
 }
 }  // namespace
 
-void BackwardEulerSolver::assemble_reduced(const Triplets& trip, const std::vector<int>& red, int m,
-                                           double inv_dt2, Eigen::SparseMatrix<double>& H) {
+void BackwardEulerSolver::assemble_reduced(const std::vector<std::pair<std::string_view, size_t>>& term_counts,
+                                           const std::vector<int>& red, int m, double inv_dt2) {
   Assembly& A = *assembly_;
-  const std::uint64_t h = index_hash(trip);
-  if (!(A.count == trip.size() && A.hash == h && A.red == red && H.rows() == m)) {
+  const Triplets& trip = A.trip;
+  SpMat& H = A.H;
+  if (!A.same_structure(term_counts, red, m)) {
     Triplets& rt = A.scratch;
     rt.clear();
     rt.reserve(trip.size() / 2 + m);
@@ -151,25 +164,41 @@ void BackwardEulerSolver::assemble_reduced(const Triplets& trip, const std::vect
     H.setFromTriplets(rt.begin(), rt.end());
     H.makeCompressed();
     Triplets().swap(rt);
-    A.slot.resize(trip.size());
-    for (size_t k = 0; k < trip.size(); ++k) {
-      const int a = red[trip[k].row()], b = red[trip[k].col()];
-      A.slot[k] = (a >= 0 && b >= 0 && a >= b) ? find_slot(H, a, b) : -1;
-    }
+    // Counting sort of the triplets by their nonzero, in triplet order within each.
+    const int nnz = static_cast<int>(H.nonZeros());
+    std::vector<int> slot(trip.size());
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, trip.size(), 4096), [&](const tbb::blocked_range<size_t>& r) {
+      for (size_t k = r.begin(); k != r.end(); ++k) {
+        const int a = red[trip[k].row()], b = red[trip[k].col()];
+        slot[k] = (a >= 0 && b >= 0 && a >= b) ? find_slot(H, a, b) : -1;
+      }
+    });
+    A.start.assign(static_cast<size_t>(nnz) + 1, 0);
+    for (int s : slot)
+      if (s >= 0) ++A.start[s + 1];
+    for (int j = 0; j < nnz; ++j) A.start[j + 1] += A.start[j];
+    A.list.resize(static_cast<size_t>(A.start[nnz]));
+    std::vector<int> fill(A.start.begin(), A.start.end() - 1);
+    for (size_t k = 0; k < trip.size(); ++k)
+      if (slot[k] >= 0) A.list[fill[slot[k]]++] = static_cast<int>(k);
     A.diag_slot.resize(m);
     for (int i = 0; i < m; ++i) A.diag_slot[i] = find_slot(H, i, i);
+    A.sample.clear();
+    for (size_t k = 0; k < trip.size(); k += Assembly::kSampleStride) A.sample.emplace_back(trip[k].row(), trip[k].col());
+    A.key_terms = term_counts;
     A.red = red;
-    A.count = trip.size();
-    A.hash = h;
+    A.valid = true;
   }
   double* val = H.valuePtr();
-  std::fill(val, val + H.nonZeros(), 0.0);
-  for (size_t k = 0; k < trip.size(); ++k)
-    if (A.slot[k] >= 0) val[A.slot[k]] += trip[k].value();
-  for (int i = 0; i < m; ++i) {
-    // the diagonal mass term of the coordinate i (reduced): find its full index once
-    val[A.diag_slot[i]] += reduced_mass_[i] * inv_dt2;
-  }
+  const int nnz = static_cast<int>(H.nonZeros());
+  tbb::parallel_for(tbb::blocked_range<int>(0, nnz, 2048), [&](const tbb::blocked_range<int>& r) {
+    for (int j = r.begin(); j != r.end(); ++j) {
+      double sum = 0;
+      for (int k = A.start[j]; k < A.start[j + 1]; ++k) sum += trip[A.list[k]].value();
+      val[j] = sum;
+    }
+  });
+  for (int i = 0; i < m; ++i) val[A.diag_slot[i]] += reduced_mass_[i] * inv_dt2;
 }
 
 BackwardEulerSolver::BackwardEulerSolver(Eigen::VectorXd mass_per_dof, NewtonSettings settings)
@@ -201,6 +230,16 @@ StepResult BackwardEulerSolver::step(const Eigen::VectorXd& x_k, const Eigen::Ve
   const std::vector<const EnergyTerm*> terms = settings_.combine_elastic_and_viscous
                                                    ? combine_elastic_and_viscous_terms(given_terms, &combined)
                                                    : given_terms;
+  // Elements whose vertices are all prescribed are constants of this step: the terms skip them
+  // (set for this step only; the guard clears it on every return).
+  struct FixedGuard {
+    const std::vector<const EnergyTerm*>& terms;
+    ~FixedGuard() {
+      for (const EnergyTerm* t : terms) t->set_fixed_vertices(nullptr);
+    }
+  } guard{terms};
+  if (settings_.skip_fixed_elements)
+    for (const EnergyTerm* t : terms) t->set_fixed_vertices(&fixed);
   const Eigen::Index n = x_k.size();
   // Reduced numbering of the free coordinates.
   std::vector<int> red(n, -1);
@@ -228,8 +267,9 @@ StepResult BackwardEulerSolver::step(const Eigen::VectorXd& x_k, const Eigen::Ve
   }
   const double inv_dt2 = 1.0 / (dt * dt);
   Eigen::VectorXd g(n);
-  Triplets trip;
+  Triplets& trip = assembly_->trip;
   SpMat& H = assembly_->H;
+  std::vector<std::pair<std::string_view, size_t>> term_counts(terms.size());
   bool force_fresh = false;
   double last_stale_move = std::numeric_limits<double>::infinity();
   for (int it = 0; it < settings_.max_iterations; ++it) {
@@ -238,8 +278,12 @@ StepResult BackwardEulerSolver::step(const Eigen::VectorXd& x_k, const Eigen::Ve
     // it keeps descending fast: such an iteration needs only the gradient, no Hessian and no
     // factorisation. It falls back to a fresh Hessian when the stale direction does not
     // descend, needs a line search, or contracts by less than half.
-    bool stale = settings_.reuse_factorization && !force_fresh && factor_valid_ && factor_dt_ == dt &&
-                 factor_red_ == red;
+    // A factorisation made for another step size is still a good preconditioner-like direction
+    // (the mass and viscous parts scale with 1/dt^2 and 1/dt): the same tests reject it when it
+    // is not, so reuse it within a factor of 2 of its dt.
+    const double dt_ratio = factor_valid_ ? dt / factor_dt_ : 0.0;
+    bool stale = settings_.reuse_factorization && !force_fresh && factor_valid_ && dt_ratio >= 0.5 &&
+                 dt_ratio <= 2.0 && factor_red_ == red;
     force_fresh = false;
     auto t0 = Clock::now();
     Eigen::VectorXd gr(m);
@@ -258,26 +302,38 @@ StepResult BackwardEulerSolver::step(const Eigen::VectorXd& x_k, const Eigen::Ve
     }
     if (!stale) {
     ++r.hessian_evaluations;
+    ++timings_.fresh_hessians;
     g.setZero();
     trip.clear();
-    for (const EnergyTerm* t : terms) t->evaluate(x, &g, &trip, true);
+    for (size_t k = 0; k < terms.size(); ++k) {
+      const size_t before = trip.size();
+      terms[k]->evaluate(x, &g, &trip, true);
+      term_counts[k] = {terms[k]->name(), trip.size() - before};
+    }
     for (Eigen::Index i = 0; i < n; ++i)
       if (red[i] >= 0) gr[red[i]] = g[i] + mass_[i] * (x[i] - x_hat[i]) * inv_dt2;
-    assemble_reduced(trip, red, m, inv_dt2, H);
+    assemble_reduced(term_counts, red, m, inv_dt2);
     timings_.assembly_s += seconds_since(t0);
 
     // Newton direction; shift the diagonal when the factorisation fails or the direction
     // does not descend (the element projection should make this rare).
+    // The shift search starts a tenth below the relative shift the last fresh Hessian needed
+    // (0 when it needed none): the indefinite part (the vacuum term) changes slowly from one
+    // iteration and step to the next, so the search no longer climbs from 0 every time
+    // (issue 9: 40 of 95 factorisations of the 10K pyramid were that climb).
     t0 = Clock::now();
-    double shift = 0;
     const double diag_scale = H.diagonal().cwiseAbs().maxCoeff();
+    constexpr double kFirstShift = 1e-8;  // relative to the largest diagonal entry
+    double rel_shift = last_relative_shift_ > kFirstShift ? 0.1 * last_relative_shift_ : 0.0;
     bool ok = false;
     factor_valid_ = false;
     for (int attempt = 0; attempt < 12; ++attempt) {
+      const double shift = rel_shift * diag_scale;
       SpMat shifted;
       if (shift > 0) {
         shifted = H;
-        for (int i = 0; i < m; ++i) shifted.coeffRef(i, i) += shift;
+        for (int i = 0; i < m; ++i) shifted.valuePtr()[assembly_->diag_slot[i]] += shift;
+        ++timings_.shifted_factorizations;
       }
       if (factorizer_->factorize(shift > 0 ? shifted : H, timings_)) {
         d = factorizer_->solve(-gr);
@@ -286,8 +342,9 @@ StepResult BackwardEulerSolver::step(const Eigen::VectorXd& x_k, const Eigen::Ve
           break;
         }
       }
-      shift = shift == 0 ? 1e-8 * diag_scale : shift * 10;
+      rel_shift = rel_shift == 0 ? kFirstShift : rel_shift * 10;
     }
+    last_relative_shift_ = ok ? rel_shift : 0.0;
     timings_.factorization_s += seconds_since(t0);
     if (!ok) {
       r.failure = "no descent direction even with a diagonal shift";
@@ -344,9 +401,7 @@ StepResult BackwardEulerSolver::step(const Eigen::VectorXd& x_k, const Eigen::Ve
   return r;
 }
 
-void StepSizeController::accepted(int newton_iterations) {
-  if (newton_iterations <= easy_iterations) dt = std::min(dt_max, dt * growth);
-}
+void StepSizeController::accepted() { dt = std::min(dt_max, dt * growth); }
 
 bool StepSizeController::rejected() {
   if (dt * 0.5 < dt_min) return false;

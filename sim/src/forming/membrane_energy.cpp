@@ -80,7 +80,8 @@ double membrane_face_energy(const Eigen::Vector3d& x0, const Eigen::Vector3d& x1
 }
 
 double evaluate_membrane_faces(const Faces& F, std::span<const FaceSprings> springs, double nu,
-                               const Eigen::VectorXd& x, Eigen::VectorXd* grad, Triplets* hess, bool project) {
+                               const Eigen::VectorXd& x, Eigen::VectorXd* grad, Triplets* hess, bool project,
+                               const std::vector<bool>* fixed) {
   const int nf = static_cast<int>(F.rows());
   if (x.size() % 3 != 0) throw Error("membrane energy: positions are not 3 coordinates per vertex");
   for (const FaceSprings& sp : springs)
@@ -114,7 +115,7 @@ double evaluate_membrane_faces(const Faces& F, std::span<const FaceSprings> spri
     if (H && project && q.minCoeff() < 0.0) project_psd_translation_invariant<9>(*H);
     return energy;
   };
-  return detail::assemble_elements<9>(nf, vertices, kernel, grad, hess);
+  return detail::assemble_elements<9>(nf, vertices, kernel, grad, hess, fixed);
 }
 
 MembraneEnergy::MembraneEnergy(const Sheet& sheet, const Params& params)
@@ -127,7 +128,7 @@ FaceSprings MembraneEnergy::springs() const {
 double MembraneEnergy::evaluate(const Eigen::VectorXd& x, Eigen::VectorXd* grad, Triplets* hess,
                                 bool project) const {
   const FaceSprings s[1] = {springs()};
-  return evaluate_membrane_faces(sheet_.F, s, poisson_ratio_, x, grad, hess, project);
+  return evaluate_membrane_faces(sheet_.F, s, poisson_ratio_, x, grad, hess, project, fixed_vertices());
 }
 
 }  // namespace tf::sim

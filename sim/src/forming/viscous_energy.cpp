@@ -54,7 +54,7 @@ FaceSprings ViscousMembraneEnergy::springs() const {
 double ViscousMembraneEnergy::evaluate(const Eigen::VectorXd& x, Eigen::VectorXd* grad, Triplets* hess,
                                        bool project) const {
   const FaceSprings s[1] = {springs()};
-  return evaluate_membrane_faces(sheet_.F, s, poisson_ratio_, x, grad, hess, project);
+  return evaluate_membrane_faces(sheet_.F, s, poisson_ratio_, x, grad, hess, project, fixed_vertices());
 }
 
 ViscousBendingEnergy::ViscousBendingEnergy(const Sheet& sheet, const Params& params, double dt,
@@ -102,7 +102,7 @@ HingeSprings ViscousBendingEnergy::springs() const {
 double ViscousBendingEnergy::evaluate(const Eigen::VectorXd& x, Eigen::VectorXd* grad, Triplets* hess,
                                       bool project) const {
   const HingeSprings s[1] = {springs()};
-  return evaluate_bending_hinges(sheet_.hinges, s, x, grad, hess, project, psd_);
+  return evaluate_bending_hinges(sheet_.hinges, s, x, grad, hess, project, psd_, fixed_vertices());
 }
 
 }  // namespace tf::sim

@@ -64,10 +64,10 @@ struct HingeSprings {
 // Sum over the springs, evaluated in one pass over the hinges: theta, its gradient and (for
 // kEigenClamp or an unprojected Hessian) its Hessian are computed once per hinge, and the summed
 // block is projected once. Parallel over hinges (TBB); triplets are appended 144 per hinge in
-// hinge order.
+// hinge order. fixed: skip the hinges whose four vertices are all fixed.
 double evaluate_bending_hinges(const std::vector<Hinge>& hinges, std::span<const HingeSprings> springs,
                                const Eigen::VectorXd& x, Eigen::VectorXd* grad, Triplets* hess, bool project_psd,
-                               HingePsd psd = kDefaultHingePsd);
+                               HingePsd psd = kDefaultHingePsd, const std::vector<bool>* fixed = nullptr);
 
 class BendingEnergy final : public EnergyTerm {
  public:

@@ -36,8 +36,11 @@ class MoldContact {
 
   // First contact of a point moving from a to b (mold frame) with the offset surfaces at
   // distance `offset` >= 0: along the segment (a ray), then, if the segment reaches none,
-  // whether b ends within `offset` of a surface (motion parallel to a surface).
-  ContactHit first_contact(const Eigen::Vector3d& a, const Eigen::Vector3d& b, double offset) const;
+  // whether b ends within `offset` of a surface (motion parallel to a surface). The glue point:
+  // with project_end, the projection of b onto the offset of the surface the ray met (on the
+  // side a is on); otherwise where the segment reaches the offset surface.
+  ContactHit first_contact(const Eigen::Vector3d& a, const Eigen::Vector3d& b, double offset,
+                           bool project_end = true) const;
 
   // Whether a ray from `origin` along `direction` (any length > 0) meets a mold or plate
   // triangle within max_distance before any chamber wall: which side of the sheet the mold
@@ -50,6 +53,11 @@ class MoldContact {
                   bool* on_plate = nullptr) const;
 
  private:
+  // Closest point *q to p on the triangles of geometry `geom` that face `from` as its
+  // triangle `prim` does, and the unit normal of the offset there on the side of `from`; false
+  // when there is none.
+  bool project_onto(unsigned geom, unsigned prim, const Eigen::Vector3d& p, const Eigen::Vector3d& from,
+                    Eigen::Vector3d* q, Eigen::Vector3d* side_normal) const;
   struct Impl;
   std::unique_ptr<Impl> impl_;
 };

@@ -22,6 +22,18 @@ class EnergyTerm {
   // hess is non-null, each element block clamped to PSD when project_psd is set.
   virtual double evaluate(const Eigen::VectorXd& x, Eigen::VectorXd* grad, Triplets* hess,
                           bool project_psd) const = 0;
+
+  // The caller holds the coordinates of the vertices marked here fixed (size: vertices; null:
+  // none). A per-element term then skips every element whose vertices are all fixed: its
+  // energy is a constant of the solve and its gradient and Hessian fall on fixed coordinates
+  // only, so a solve over the free coordinates is the same, at the cost of the elements that
+  // can still move (the vacuum phase ends with a few dozen free vertices of thousands). The
+  // value returned then omits those constants. The solver sets it for one step and clears it.
+  void set_fixed_vertices(const std::vector<bool>* fixed) const { fixed_ = fixed; }
+  const std::vector<bool>* fixed_vertices() const { return fixed_; }
+
+ private:
+  mutable const std::vector<bool>* fixed_ = nullptr;
 };
 
 }  // namespace tf::sim

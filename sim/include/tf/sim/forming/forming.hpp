@@ -27,10 +27,20 @@ struct SimulationOptions {
   bool use_cholmod = true;
   // The vacuum phase ends early when no free vertex has glued for this many times the time
   // the vacuum needs to pull a free sheet across the whole chamber, t = sqrt(2 d rho h0 / p)
-  // (2.2 ms for the paper's machine: 100 times is 0.22 s), while at most 1 % of the sheet's
-  // vertices are still free: what is left are wrinkles and webs held by their glued
-  // neighbours, which the rest of vacuum_max_time_s would only creep (0: off).
+  // (2.2 ms for the paper's machine: 100 times is 0.22 s), however many vertices are still
+  // free: the contact front has stalled, what is left are wrinkles, webs and folds held by their
+  // glued neighbours, which the rest of vacuum_max_time_s would only creep (0: off).
   double vacuum_stall_crossings = 100;
+  // Contact (issue 9). Glue a vertex at the projection of its end-of-step position onto the
+  // offset of the surface its path met (false: where the path reaches the offset surface).
+  bool glue_at_projection = false;
+  // Solves per step: the first, then again with the new contacts prescribed (1: no re-solve).
+  int contact_passes = 1;
+  // In the vacuum phase a step that moves a free vertex more than this many mean lattice
+  // spacings is redone shorter (0: off).
+  double max_vacuum_move_spacings = 0;
+  // Redo a step shorter when its new contacts collapse or invert a face.
+  bool refuse_collapsing_contact = false;
 };
 
 struct PhaseReport {
@@ -52,6 +62,11 @@ struct FormingTimings {
   int factorizations = 0;
   int symbolic_analyses = 0;
   int rejected_steps = 0;
+  int fresh_hessians = 0;          // Newton iterations that assembled a new Hessian
+  int shifted_factorizations = 0;  // factorisations of a diagonally shifted Hessian
+  int contact_resolves = 0;        // steps solved again with their new contacts prescribed
+  int bounded_steps = 0;           // vacuum steps redone shorter for moving too far
+  int collapse_refusals = 0;       // steps redone shorter because gluing collapsed a face
 };
 
 struct FormingResult {

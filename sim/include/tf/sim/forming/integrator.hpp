@@ -9,6 +9,8 @@
 #include <Eigen/SparseCore>
 #include <memory>
 #include <string>
+#include <string_view>
+#include <utility>
 #include <vector>
 
 #include "tf/sim/forming/energy.hpp"
@@ -27,6 +29,9 @@ struct NewtonSettings {
   bool combine_elastic_and_viscous = true;
   // Reuse the last factorisation (same dt, same free set) while it descends fast; see step().
   bool reuse_factorization = true;
+  // Evaluate only the elements with a free vertex (EnergyTerm::set_fixed_vertices): the others
+  // are constants of the step. Off only to measure what it saves.
+  bool skip_fixed_elements = true;
 };
 
 // Where the wall time of the solver went (seconds, accumulated over all steps).
@@ -36,6 +41,8 @@ struct SolverTimings {
   double line_search_s = 0;    // potential evaluations in the line search
   int factorizations = 0;
   int symbolic_analyses = 0;
+  int fresh_hessians = 0;          // Newton iterations that assembled a new Hessian
+  int shifted_factorizations = 0;  // factorisations of a diagonally shifted Hessian
 };
 
 struct StepResult {
@@ -74,8 +81,9 @@ class BackwardEulerSolver {
  private:
   struct Factorizer;
   struct Assembly;
-  void assemble_reduced(const Triplets& trip, const std::vector<int>& red, int m, double inv_dt2,
-                        Eigen::SparseMatrix<double>& H);
+  // Builds assembly_->H from assembly_->trip (each term's name and triplet count in term_counts).
+  void assemble_reduced(const std::vector<std::pair<std::string_view, size_t>>& term_counts,
+                        const std::vector<int>& red, int m, double inv_dt2);
   Eigen::VectorXd mass_;
   Eigen::VectorXd reduced_mass_;
   NewtonSettings settings_;
@@ -85,17 +93,19 @@ class BackwardEulerSolver {
   bool factor_valid_ = false;  // factorizer_ holds a usable factorisation for factor_dt_, factor_red_
   double factor_dt_ = 0;
   std::vector<int> factor_red_;
+  double last_relative_shift_ = 0;  // diagonal shift / largest diagonal of the last fresh Hessian
 };
 
-// Adaptive step size: halved on a failed step, grown after easy ones, within [min, max].
+// Adaptive step size: halved on a failed step, grown by `growth` after every accepted one,
+// within [min, max]. It does not look at how the solver converged (fresh Hessians, Newton
+// iterations): a faster solver must not change the sequence of steps, hence the result.
 struct StepSizeController {
   double dt;
   double dt_min;
   double dt_max;
-  int easy_iterations = 4;  // a step converging in at most this many iterations is easy
   double growth = 1.5;
   // After a converged step.
-  void accepted(int newton_iterations);
+  void accepted();
   // After a failed step; false when the step cannot be halved any more.
   bool rejected();
 };

@@ -58,8 +58,10 @@ class MembraneEnergy final : public EnergyTerm {
 // springs of membrane_face_energy, in one pass over the faces. The springs of a face share the
 // edge vectors, so the summed Hessian is 2 J^T (sum Q_p) J + 2 sum_k q_k d^2 s_k with
 // q = sum_p Q_p s_p, and the summed block is projected once (only when some q_k < 0).
-// Parallel over faces (TBB); triplets are appended 81 per face in face order.
+// Parallel over faces (TBB); triplets are appended 81 per face in face order. fixed: skip the
+// faces whose corners are all fixed (EnergyTerm::set_fixed_vertices).
 double evaluate_membrane_faces(const Faces& F, std::span<const FaceSprings> springs, double nu,
-                               const Eigen::VectorXd& x, Eigen::VectorXd* grad, Triplets* hess, bool project_psd);
+                               const Eigen::VectorXd& x, Eigen::VectorXd* grad, Triplets* hess, bool project_psd,
+                               const std::vector<bool>* fixed = nullptr);
 
 }  // namespace tf::sim
