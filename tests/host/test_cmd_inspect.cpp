@@ -115,3 +115,22 @@ TEST(CmdInspect, SheetFromParamsFile) {
   EXPECT_EQ(b.exit_code, 1);
   EXPECT_NE(b.output.find("unknown field 'sheet_widht_mm'"), std::string::npos) << b.output;
 }
+
+TEST(CmdInspect, SaysWhatKindOfSurfaceTheModelIsAndHowItWillBeClosed) {
+  const auto dir = temp_dir();
+  struct Case {
+    std::string make, kind, text;
+  };
+  for (const Case& c : {Case{"relief --base-mm 100 --height-mm 10 --segments 20", "rim", "open surface with one rim"},
+                        Case{"scan-with-holes --radius-mm 30 --holes 100 --segments 96 --rings 32", "holes",
+                             "solid with small holes, 100 boundary loops (800 border edges)"},
+                        Case{"hemisphere", "closed", "surface: closed solid"}}) {
+    const std::string stl = (dir / "m.stl").string(), json = (dir / "m.json").string();
+    ASSERT_EQ(thermoform("example-mold " + c.make + " --out " + stl).exit_code, 0) << c.make;
+    const CliRun r = thermoform("inspect " + stl + " --json " + json);
+    EXPECT_EQ(r.exit_code, 0) << r.output;
+    EXPECT_NE(r.output.find(c.text), std::string::npos) << r.output;
+    const auto j = nlohmann::json::parse(std::ifstream(json));
+    EXPECT_EQ(j["surface"]["kind"].get<std::string>(), c.kind) << c.make;
+  }
+}

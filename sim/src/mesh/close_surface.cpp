@@ -173,28 +173,33 @@ RimResult close_rim(Mesh& out, const std::vector<int>& loop, double base_z) {
   return r;
 }
 
-// The faces over only the vertices they use (CGAL's volume tests need no isolated vertices).
-Mesh used_part(const Mesh& m) {
+// Drops the vertices no face uses (CGAL's volume tests do not accept isolated vertices; a
+// model's unused vertices are of no use to anyone downstream either). UVs are per corner, so
+// they are untouched.
+void drop_unused_vertices(Mesh& m) {
   std::vector<int> map(static_cast<size_t>(m.V.rows()), -1);
   int n = 0;
-  Mesh out;
-  out.F = m.F;
   for (Eigen::Index f = 0; f < m.F.rows(); ++f)
     for (int k = 0; k < 3; ++k) {
       int& i = map[static_cast<size_t>(m.F(f, k))];
       if (i < 0) i = n++;
-      out.F(f, k) = i;
     }
-  out.V.resize(n, 3);
+  if (n == m.V.rows()) return;  // every vertex in use: indices stay as they are
+  for (Eigen::Index f = 0; f < m.F.rows(); ++f)
+    for (int k = 0; k < 3; ++k) m.F(f, k) = map[static_cast<size_t>(m.F(f, k))];
+  Vertices V(n, 3);
   for (Eigen::Index v = 0; v < m.V.rows(); ++v)
-    if (map[static_cast<size_t>(v)] >= 0) out.V.row(map[static_cast<size_t>(v)]) = m.V.row(v);
-  return out;
+    if (map[static_cast<size_t>(v)] >= 0) V.row(map[static_cast<size_t>(v)]) = m.V.row(v);
+  m.V = std::move(V);
 }
 
 // Closed, free of self-intersections and bounding a volume, or the first thing that is not.
 std::string solid_problem(const Mesh& mesh) {
   SM sm;
-  const Mesh m = used_part(mesh);
+  Mesh m;
+  m.V = mesh.V;
+  m.F = mesh.F;
+  drop_unused_vertices(m);
   if (!build_surface_mesh(m, sm)) return "the closed surface is not manifold";
   if (!CGAL::is_closed(sm)) return "the surface is still open";
   if (PMP::does_self_intersect<CGAL::Parallel_if_available_tag>(sm)) return "the closing cuts through the surface";
@@ -359,6 +364,7 @@ SurfaceClosing close_open_surface(const Mesh& placed, const CloseSurfaceOptions&
   // (autorefinement) resolves that, so only the orientation is settled here.
   if (c.kind == SurfaceKind::kHoles && signed_volume(c.mesh) < 0) flip_faces(c.mesh);
   c.message = msg.str();
+  drop_unused_vertices(c.mesh);
   return c;
 }
 

@@ -40,7 +40,8 @@ struct CloseSurfaceOptions {
 
 struct SurfaceClosing {
   SurfaceKind kind = SurfaceKind::kClosed;
-  Mesh mesh;                  // the closed model: the input's faces first, in order, then new ones
+  Mesh mesh;                  // the closed model: the input's faces first, in order, then new
+                              // ones; vertices no face uses are dropped (kHoles, kRim)
   int input_faces = 0;        // faces [0, input_faces) are the input's (UVs and materials kept)
   int boundary_loops = 0;     // before closing
   int border_edges = 0;
