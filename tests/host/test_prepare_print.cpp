@@ -293,6 +293,6 @@ TEST(Prepare, EndToEndOnATexturedBoxWritesEveryFile) {
   EXPECT_GT(r.min_thickness_mm, 0.0);
   EXPECT_LT(r.min_thickness_mm, 1.0);
   EXPECT_LE(std::abs(r.min_thickness_flat_mm.x()), 120.0);
-  EXPECT_EQ(r.stages.size(), 7u);
+  EXPECT_EQ(r.stages.size(), 8u);  // load, place, close, mold, simulate, print, preview, thickness
   fs::remove_all(d);
 }
