@@ -67,6 +67,15 @@ int main(int argc, char** argv) {
   app.add_option("--solver", solver, "cholmod (supernodal, the default) or eigen (SimplicialLDLT)")
       ->check(CLI::IsMember({"cholmod", "eigen"}));
   app.add_option("--mold", mold_path, "mold file (mm); default: examples/pyramid.stl if present, else a generated pyramid");
+  tf::sim::SimulationOptions defaults;
+  bool projection = defaults.glue_at_projection, refuse = defaults.refuse_collapsing_contact;
+  int passes = defaults.contact_passes;
+  double move_spacings = defaults.max_vacuum_move_spacings;
+  app.add_option("--glue-at-projection", projection, "contact: glue at the projection of the end-of-step position (1) "
+                 "or where the path meets the offset surface (0)");
+  app.add_option("--contact-passes", passes, "solves per step with new contacts prescribed (1: no re-solve)");
+  app.add_option("--vacuum-move-spacings", move_spacings, "largest vacuum-step move in lattice spacings (0: off)");
+  app.add_option("--refuse-collapse", refuse, "redo a step whose contacts collapse a face (1) or not (0)");
   CLI11_PARSE(app, argc, argv);
   const auto bundled = std::filesystem::path(__FILE__).parent_path().parent_path() / "examples" / "pyramid.stl";
   if (mold_path.empty() && std::filesystem::exists(bundled)) mold_path = bundled.string();
@@ -83,6 +92,10 @@ int main(int argc, char** argv) {
       o.target_triangles = n;
       o.use_cholmod = solver == "cholmod";
       o.newton_tolerance_m = newton_tolerance_m;
+      o.glue_at_projection = projection;
+      o.contact_passes = passes;
+      o.max_vacuum_move_spacings = move_spacings;
+      o.refuse_collapsing_contact = refuse;
       const double load0 = load_average(), cpu0 = cpu_seconds();
       const auto t0 = std::chrono::steady_clock::now();
       last = tf::sim::simulate_forming(mold, tf::sim::Params{}, o);
@@ -130,25 +143,6 @@ int main(int argc, char** argv) {
     rusage ru{};
     getrusage(RUSAGE_SELF, &ru);
     int newton = 0, steps = 0;
-    {
-      // The faces whose corners are all glued: their thinnest edge and thickest face (a
-      // crushed glued face is short and thick, issue 9).
-      double min_edge = 1e9, max_h = 0, min_h = 1e9;
-      for (Eigen::Index f = 0; f < last.F.rows(); ++f) {
-        bool all = true;
-        for (int k = 0; k < 3; ++k) all &= last.state[last.F(f, k)] == tf::sim::VertexState::kGlued;
-        if (!all) continue;
-        for (int k = 0; k < 3; ++k)
-          min_edge = std::min(min_edge, (last.formed.row(last.F(f, k)) - last.formed.row(last.F(f, (k + 1) % 3))).norm());
-        max_h = std::max(max_h, last.thickness_m[f]);
-        min_h = std::min(min_h, last.thickness_m[f]);
-      }
-      std::printf("  glued faces: shortest edge %.3f mm, thickness %.4f to %.4f mm; all faces %.4f to %.4f mm; "
-                  "%d contact re-solves, %d bounded vacuum steps, %d collapse refusals\n",
-                  min_edge * 1e3, min_h * 1e3, max_h * 1e3, last.thickness_m.minCoeff() * 1e3,
-                  last.thickness_m.maxCoeff() * 1e3, last.timings.contact_resolves, last.timings.bounded_steps,
-                  last.timings.collapse_refusals);
-    }
     for (const auto& p : last.phases) newton += p.newton_iterations, steps += p.steps;
     const auto& t = last.timings;
     std::printf("%9ld %9.2f %9.2f %9.2f %9.2f %9.3f %9.2f %9.0f %7d %6d %s\n", static_cast<long>(last.F.rows()),

@@ -116,3 +116,45 @@ TEST(Contact, ClosestPointOnTriangleRegions) {
 
 }  // namespace
 }  // namespace tf::sim
+
+namespace tf::sim {
+namespace {
+// Issue 9: the ray picks the surface, the glue point is the end position's projection onto
+// its offset (on the side the vertex came from); gluing at the path's crossing is kept as an
+// option. An oblique path onto the plate: the crossing is at x = 0.01 * (0.01 - d) / 0.012,
+// the projection at the end point's x.
+TEST(ContactProjection, GluesAtTheProjectionOfTheEndPositionOntoTheOffsetSurface) {
+  Vertices V(0, 3);
+  Faces F(0, 3);
+  const MoldContact c(V, F, Eigen::Vector2d(-1, -1), Eigen::Vector2d(1, 1));
+  const double d = 0.5e-3;
+  const Eigen::Vector3d a(0, 0, 0.01), b(0.01, 0.003, -0.002);
+  const ContactHit proj = c.first_contact(a, b, d, true);
+  ASSERT_TRUE(proj.hit);
+  EXPECT_NEAR(proj.point.x(), 0.01, 1e-9);
+  EXPECT_NEAR(proj.point.y(), 0.003, 1e-9);
+  EXPECT_NEAR(proj.point.z(), d, 1e-9);
+  const ContactHit path = c.first_contact(a, b, d, false);
+  ASSERT_TRUE(path.hit);
+  EXPECT_NEAR(path.point.z(), d, 1e-6);
+  EXPECT_NEAR(path.point.x(), 0.01 * (0.01 - d) / 0.012, 1e-6);
+}
+
+// A wall thinner than the offset, crossed at speed: the projection must land on the offset of
+// the face the vertex approached, not on the far face.
+TEST(ContactProjection, ThinWallProjectionStaysOnTheApproachSide) {
+  // A closed slab 0.2 mm thick, x in [0, 0.2 mm], outward oriented.
+  Vertices V(8, 3);
+  const double t = 0.2e-3, h = 0.05;
+  V << 0, -h, -h, t, -h, -h, t, h, -h, 0, h, -h, 0, -h, h, t, -h, h, t, h, h, 0, h, h;
+  Faces F(12, 3);
+  F << 0, 2, 1, 0, 3, 2, 4, 5, 6, 4, 6, 7, 0, 1, 5, 0, 5, 4, 1, 2, 6, 1, 6, 5, 2, 3, 7, 2, 7, 6, 3, 0, 4, 3, 4, 7;
+  const MoldContact c(V, F, Eigen::Vector2d(0, 0), Eigen::Vector2d(0, 0));
+  const double d = 0.5e-3;
+  const ContactHit hit = c.first_contact(Eigen::Vector3d(-0.02, 0.001, 0.002), Eigen::Vector3d(0.03, 0.002, 0.002), d, true);
+  ASSERT_TRUE(hit.hit);
+  EXPECT_NEAR(hit.point.x(), -d, 1e-9) << "glued on the approach side's offset";
+  EXPECT_NEAR(hit.point.y(), 0.002, 1e-9);
+}
+}  // namespace
+}  // namespace tf::sim

@@ -33,14 +33,14 @@ struct SimulationOptions {
   double vacuum_stall_crossings = 100;
   // Contact (issue 9). Glue a vertex at the projection of its end-of-step position onto the
   // offset of the surface its path met (false: where the path reaches the offset surface).
-  bool glue_at_projection = false;
+  bool glue_at_projection = true;
   // Solves per step: the first, then again with the new contacts prescribed (1: no re-solve).
-  int contact_passes = 1;
+  int contact_passes = 2;
   // In the vacuum phase a step that moves a free vertex more than this many mean lattice
   // spacings is redone shorter (0: off).
-  double max_vacuum_move_spacings = 0;
+  double max_vacuum_move_spacings = 1.0;
   // Redo a step shorter when its new contacts collapse or invert a face.
-  bool refuse_collapsing_contact = false;
+  bool refuse_collapsing_contact = true;
 };
 
 struct PhaseReport {
