@@ -25,7 +25,7 @@ endmacro()
 tf_find_config(Eigen3 libeigen3-dev 3.4 NO_MODULE)
 tf_find_config(embree libembree-dev 3)
 tf_find_config(OpenCV "libopencv-dev libopencv-contrib-dev"
-               COMPONENTS core imgproc imgcodecs video calib3d aruco optflow mcc)
+               COMPONENTS core imgproc imgcodecs video videoio calib3d aruco optflow mcc)  # videoio: the daemon's alignment camera
 tf_find_config(apriltag libapriltag-dev)
 set(CGAL_DO_NOT_WARN_ABOUT_CMAKE_BUILD_TYPE TRUE)
 tf_find_config(CGAL libcgal-dev)

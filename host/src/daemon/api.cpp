@@ -278,7 +278,8 @@ Api::Api(DaemonCore& core) : core_(core), svr_(std::make_unique<httplib::Server>
     auto first = std::make_shared<bool>(true);
     res.set_header("Cache-Control", "no-store");
     res.set_header("X-Accel-Buffering", "no");
-    res.set_chunked_content_provider("text/event-stream", [sub, first](std::size_t, httplib::DataSink& sink) {
+    res.set_chunked_content_provider("text/event-stream", [sub, first, &c](std::size_t, httplib::DataSink& sink) {
+      if (c.hub().closed()) return false;  // the daemon is stopping: end the stream
       std::string msg;
       if (*first) {
         *first = false;

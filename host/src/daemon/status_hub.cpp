@@ -73,6 +73,11 @@ std::uint64_t StatusHub::version() const {
   return version_;
 }
 
+bool StatusHub::closed() const {
+  std::lock_guard lk(mu_);
+  return closed_;
+}
+
 void StatusHub::close() {
   std::lock_guard lk(mu_);
   closed_ = true;

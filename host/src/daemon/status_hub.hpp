@@ -29,6 +29,7 @@ class StatusHub {
   std::vector<std::string> names() const;
   std::uint64_t version() const;
   void close();  // wakes every waiting subscriber for shutdown
+  bool closed() const;
 
   class Subscription {
    public:
