@@ -111,12 +111,15 @@ TEST(PreparePlacement, FormedObjOverlaysTheModelFileAndInvertReproducesThePrint)
   const host::LaidOutPrint again =
       host::invert_formed_file(formed_path.string(), o.model_path, place, sim::Params{}, po);
   const sim::Image first = sim::load_image((d / "out" / "print.png").string());
-  const sim::Image& second = again.print.image;
+  // print.png is mirrored for the default transfer-paper process; the laid-out print is not.
+  sim::Image second = again.print.image;
+  sim::mirror_horizontally(second);
   ASSERT_EQ(first.width, second.width);
   ASSERT_EQ(first.height, second.height);
   long covered = 0, differ = 0;
   for (int i = 0; i < first.width * first.height; ++i) {
-    if (!again.print.covered[static_cast<size_t>(i)]) continue;
+    const int row = i / first.width, col = i % first.width;  // the unmirrored pixel of mirrored i
+    if (!again.print.covered[static_cast<size_t>(row) * first.width + (first.width - 1 - col)]) continue;
     ++covered;
     int worst = 0;
     for (int k = 0; k < 3; ++k)
