@@ -39,12 +39,12 @@ tf::host::CommandRegistrar reg{
                      "sheet (FORMED.obj from prepare is in MODEL's own coordinates and scale)");
       cmd.add_option("--out", a->out, "print.png to write (DPI stored in the file)")->required();
       cmd.add_option("--dpi", a->dpi, "print resolution, dots per inch (default 300)");
-      cmd.add_option("--pdf", a->pdf, "also write a PDF page of the sheet's exact size (print at 100 %)");
+      cmd.add_option("--pdf", a->pdf, "also write the PDF: the sheet at 1:1 (print at 100 %) with a margin holding the crop marks and which way and side");
       cmd.add_option("--registration", a->registration, "also write registration.json (tag ids and centres in mm)");
       cmd.add_option("--params", a->params, "PARAMS.json: sheet size and clamp overlap (default: the defaults)");
       cmd.add_option("--background", a->background, "colour of the sheet where there is no model, #RRGGBB or R,G,B");
       cmd.add_option("--max-gap-mm", a->max_gap_mm, "largest sheet-to-model distance that counts as contact (default 2)");
-      cmd.add_flag("--no-marks", a->no_marks, "leave out the clamp line and crop marks");
+      cmd.add_flag("--no-marks", a->no_marks, "leave out the clamp line (the PDF keeps its crop marks, outside the sheet)");
       cmd.add_flag("--no-tags", a->no_tags, "leave out the registration tags");
       tf::host::add_print_flags(cmd, a->print);
       cmd.add_option("--stretch-map", a->stretch_png, "also write the stretch map (area ratio per print pixel) as a PNG");
