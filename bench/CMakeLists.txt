@@ -4,5 +4,5 @@ file(GLOB bench_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
 foreach(src ${bench_sources})
   get_filename_component(stem ${src} NAME_WE)
   tf_executable(bench_${stem} SOURCES ${src}
-    LIBS tf_host tf_fw tf_hil embree TBB::tbb CLI11::CLI11 nlohmann_json::nlohmann_json PkgConfig::MODBUS)
+    LIBS tf_host tf_fw tf_hil embree TBB::tbb CLI11::CLI11 nlohmann_json::nlohmann_json PkgConfig::MODBUS ${OpenCV_LIBS})
 endforeach()
