@@ -1,11 +1,12 @@
 // Benchmark: ARAP flattening of a scan-sized surface (a dome on a grid, about --triangles
 // triangles), factorising once against CGAL's stock solver traits (a factorisation per solve)
-// in the same process; medians of --runs, with factorisation and solve counts.
+// in the same process; medians of --runs (wall and CPU time), with factorisation and solve counts.
 //   build/bin/bench_vision_flatten [--triangles 100000] [--runs 3]
 #include <CLI/CLI.hpp>
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <ctime>
 
 #include "tf/vision/flatten.hpp"
 
@@ -13,11 +14,12 @@ using namespace tf::vision;
 
 int main(int argc, char** argv) {
   CLI::App app{"ARAP flattening benchmark"};
-  int triangles = 100000, runs = 3;
+  int triangles = 100000, runs = 3, baseline_runs = 1;
   bool baseline = true;
   app.add_option("--triangles", triangles, "about this many triangles");
   app.add_option("--runs", runs, "runs per variant (median reported)");
   app.add_flag("!--no-baseline", baseline, "skip CGAL's stock traits");
+  app.add_option("--baseline-runs", baseline_runs, "runs of the (slow) baseline");
   CLI11_PARSE(app, argc, argv);
   const int n = std::max(2, static_cast<int>(std::lround(std::sqrt(triangles / 2.0))));
   tf::sim::Vertices V((n + 1) * (n + 1), 3);
@@ -38,15 +40,19 @@ int main(int argc, char** argv) {
   for (int variant = 0; variant < (baseline ? 2 : 1); ++variant) {
     FlattenOptions o;
     o.factor_once = variant == 0;
-    std::vector<double> t;
+    std::vector<double> t, cpu;
     FlattenResult r;
-    for (int k = 0; k < runs; ++k) {
+    for (int k = 0; k < (o.factor_once ? runs : baseline_runs); ++k) {
+      const double c0 = double(std::clock()) / CLOCKS_PER_SEC;
       r = flatten_arap(V, F, "bench", o);
+      cpu.push_back(double(std::clock()) / CLOCKS_PER_SEC - c0);
       t.push_back(r.seconds);
     }
     std::sort(t.begin(), t.end());
-    std::printf("%-28s %8.2f s  %3d factorisations  %3d solves\n", o.factor_once ? "factorise once" : "CGAL stock traits",
-                t[t.size() / 2], r.factorisations, r.solves);
+    std::sort(cpu.begin(), cpu.end());
+    std::printf("%-20s wall %8.2f s  CPU %7.2f s  %3d factorisations  %3d solves  (%zu runs)\n",
+                o.factor_once ? "factorise once" : "CGAL stock traits", t[t.size() / 2], cpu[cpu.size() / 2], r.factorisations,
+                r.solves, t.size());
   }
   return 0;
 }
