@@ -6,7 +6,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "tf/sim/error.hpp"
-#include "tf/vision/apriltag_detect.hpp"
+#include "tf/vision/registration.hpp"
 #include "tf/vision/calibration_pattern.hpp"
 #include "tf/vision/colour_correction.hpp"
 #include "vision_test_images.hpp"
@@ -48,17 +48,16 @@ TEST(Pattern, SizeFollowsSheetAndDpi) {
   EXPECT_LT(m.layout.checker.center_mm.y() + 0.5 * m.layout.checker.board_height_mm, m.layout.forming_area.y0);
 }
 
-TEST(Pattern, TagsDetectedAtTheirCornersInTheLibrarysOrder) {
+TEST(Pattern, TagsDetectedAtTheirCornersInTheDetectorsOrder) {
   const Made& m = pattern_100dpi();
-  const auto found = detect_apriltags(m.image);
+  const auto found = TagDetector().detect(m.image);
   ASSERT_EQ(found.size(), 4u);
   // Drawn by pixel centres, the square's edges fall on pixel boundaries, up to half a pixel
   // from the ideal corners; the mean signed error shows a convention offset.
   Eigen::Vector2d mean(0, 0);
   for (const DetectedTag& d : found) {
     const RegistrationTag& t = m.layout.tags.at(d.id);
-    const Eigen::Vector2d c = m.layout.geometry.pixel_of_mm(t.center_mm) - Eigen::Vector2d(0.5, 0.5);
-    const auto expect = tag_corners_upright(c, t.size_mm / m.layout.geometry.pixel_mm());
+    const auto expect = tag_corners_px(m.layout, t);
     for (int k = 0; k < 4; ++k) {
       EXPECT_LT((d.corners_px[k] - expect[k]).norm(), 0.75) << "tag " << d.id << " corner " << k << " at "
                                                            << d.corners_px[k].transpose() << ", expected " << expect[k].transpose();
@@ -115,7 +114,7 @@ TEST(Pattern, SeedChangesTheNoiseAndOnlyIt) {
   size_t differ = 0;
   for (size_t i = 0; i < im.rgb.size(); ++i) differ += im.rgb[i] != pattern_100dpi().image.rgb[i];
   EXPECT_GT(differ, im.rgb.size() / 2);
-  EXPECT_EQ(detect_apriltags(im).size(), 4u);
+  EXPECT_EQ(TagDetector().detect(im).size(), 4u);
 }
 
 TEST(Pattern, JsonRoundTrip) {

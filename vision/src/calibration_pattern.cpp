@@ -87,6 +87,13 @@ const std::array<CheckerPatch, 24>& colour_checker_reference() {
   return ref;
 }
 
+std::array<Eigen::Vector2d, 4> tag_corners_px(const PatternLayout& L, const RegistrationTag& t) {
+  const Eigen::Vector2d c = L.geometry.pixel_of_mm(t.center_mm) - Eigen::Vector2d(0.5, 0.5);
+  const double h = 0.5 * t.size_mm / L.geometry.pixel_mm();
+  return {Eigen::Vector2d(c.x() - h, c.y() + h), Eigen::Vector2d(c.x() + h, c.y() + h), Eigen::Vector2d(c.x() + h, c.y() - h),
+          Eigen::Vector2d(c.x() - h, c.y() - h)};
+}
+
 PatternLayout pattern_layout(const PatternOptions& o) {
   if (!(o.tag_size_mm > 0 && o.patch_mm > 0 && o.patch_gap_mm > 0 && o.mark_gap_mm >= 0 && o.clamp_overlap_mm >= 0))
     throw sim::Error("pattern: tag size, patch size and gaps must be positive");

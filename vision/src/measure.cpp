@@ -13,7 +13,7 @@
 #include "flat_render.hpp"
 #include "optical_flow_cv.hpp"
 #include "tf/sim/error.hpp"
-#include "tf/vision/apriltag_detect.hpp"
+#include "tf/vision/registration.hpp"
 #include "tf/vision/colour_correction.hpp"
 
 namespace tf::vision {
@@ -91,9 +91,10 @@ Attempt render_and_detect(const sim::Mesh& scan, const Flat& flat0, bool mirrore
     throw sim::Error(scan.source_path + ": the flattened scan would be a " + std::to_string(a.frame.width) + " x " +
                      std::to_string(a.frame.height) + " image: check the scan's unit and the pattern's dpi");
   a.render = detail::render_flat(scan, a.flat, a.frame);
-  TagDetectOptions to;
-  to.quad_sigma = 0.8f;
-  for (const DetectedTag& t : detect_apriltags(detail::from_bgr(a.render.bgr), to))
+  DetectionOptions to;
+  to.quad_sigma = 0.8;
+  const TagDetector detector(to);
+  for (const DetectedTag& t : detector.detect(detail::from_bgr(a.render.bgr)))
     if (std::any_of(L.tags.begin(), L.tags.end(), [&](const RegistrationTag& r) { return r.id == t.id; })) a.tags.push_back(t);
   return a;
 }
@@ -171,7 +172,7 @@ MeasureResult measure_scan(const sim::Mesh& scan, const sim::Image& pattern, con
     std::vector<cv::Point2f> from, to;
     for (const DetectedTag& t : a.tags) {
       const auto& lt = *std::find_if(L.tags.begin(), L.tags.end(), [&](const RegistrationTag& x) { return x.id == t.id; });
-      const auto model = tag_corners_upright(pattern_px(L.geometry, lt.center_mm), lt.size_mm / L.geometry.pixel_mm());
+      const auto model = tag_corners_px(L, lt);
       for (int k = 0; k < 4; ++k) {
         from.emplace_back(float(model[k].x()), float(model[k].y()));
         to.emplace_back(float(t.corners_px[k].x()), float(t.corners_px[k].y()));
@@ -290,7 +291,7 @@ MeasureResult measure_scan(const sim::Mesh& scan, const sim::Image& pattern, con
     std::vector<Eigen::Vector3d> from, to;
     for (const DetectedTag& t : best.tags) {
       const auto& lt = *std::find_if(L.tags.begin(), L.tags.end(), [&](const RegistrationTag& x) { return x.id == t.id; });
-      const auto model = tag_corners_upright(pattern_px(L.geometry, lt.center_mm), lt.size_mm / L.geometry.pixel_mm());
+      const auto model = tag_corners_px(L, lt);
       for (int k = 0; k < 4; ++k) {
         Eigen::Vector3d P;
         if (!detail::surface_point(scan, best.flat, fr, face, t.corners_px[k], P)) continue;

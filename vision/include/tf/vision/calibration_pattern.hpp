@@ -63,6 +63,11 @@ struct PatternLayout {
 // The 24 patches' names and sRGB values (X-Rite's published sRGB for the ColorChecker Classic).
 const std::array<CheckerPatch, 24>& colour_checker_reference();
 
+// The corners of a tag's black square in the pattern's pixels (OpenCV's: pixel centres at
+// integers), in TagDetector's order (registration.hpp): bottom-left, bottom-right, top-right,
+// top-left of the upright tag.
+std::array<Eigen::Vector2d, 4> tag_corners_px(const PatternLayout& layout, const RegistrationTag& tag);
+
 // Places the marks; throws tf::sim::Error when the sheet is too small for them.
 PatternLayout pattern_layout(const PatternOptions& options);
 
