@@ -93,11 +93,11 @@ FaultCause ControlCore::present_condition(const Inputs& in, double now_s, int& z
     const auto& zi = in.zones[static_cast<std::size_t>(z)];
     zone = z;
     if (FaultCause f = sensor(zi.temperature_c, cfg_.zone_min_c, cfg_.zone_max_c); f != FaultCause::kNone) return f;
-    if (zi.temperature_c.updated_s >= 0.0) {
-      if (zi.status_ssr_short) return FaultCause::kSsrShort;
-      if (zi.status_heater_burnout) return FaultCause::kHeaterBurnout;
-      if (zi.temperature_c.value > zc.max_temperature_c) return FaultCause::kZoneOverTemperature;
-    }
+    // The controller's own HB/HS status bits are not used: it judges them against its own
+    // output, which does not switch this zone (the firmware's SSR does). Current and
+    // temperature are judged against the SSR here (check_heaters).
+    if (zi.temperature_c.updated_s >= 0.0 && zi.temperature_c.value > zc.max_temperature_c)
+      return FaultCause::kZoneOverTemperature;
   }
   zone = -1;
   if (cfg_.has_ir_sensor) {
@@ -150,19 +150,23 @@ void ControlCore::check_heaters(const Inputs& in, double now_s) {
   for (int z = 0; z < cfg_.zone_count; ++z) {
     const auto zs = static_cast<std::size_t>(z);
     auto& w = zw_[zs];
+    check_zone_current(in, z, now_s);
     const auto& t = in.zones[zs].temperature_c;
     const bool usable = cfg_.zones[zs].has_temperature_sensor && t.valid && t.updated_s >= 0.0 && sensor_fresh(t, now_s);
     if (!usable) {
       w.lb_start_s = -1.0;
       w.off_min_c = 1e9;
+      w.rise_armed = w.rise_seen = false;
       continue;
     }
+    check_zone_rise(z, t.value, now_s);
     // Loop break: full output with the contactor closed, below the equilibrium band.
     if (out_.heater_contactor && out_.zone_duty[zs] >= cfg_.loop_break_full_duty && t.value < cfg_.loop_break_below_c) {
       if (w.lb_start_s < 0.0 || t.value - w.lb_start_c >= cfg_.loop_break_band_c) {
         w.lb_start_s = now_s;
         w.lb_start_c = t.value;
       } else if (now_s - w.lb_start_s >= cfg_.loop_break_time_s) {
+        out_.zone_loop_break_bits = static_cast<std::uint16_t>(out_.zone_loop_break_bits | (1u << z));
         latch(FaultCause::kLoopBreak, z, now_s);
       }
     } else {
@@ -171,7 +175,10 @@ void ControlCore::check_heaters(const Inputs& in, double now_s) {
     // SSR short inferred: every output off for the settle time, and the zone still warming.
     if (settled_off) {
       w.off_min_c = std::min(w.off_min_c, t.value);
-      if (t.value - w.off_min_c >= cfg_.ssr_short_rise_c) latch(FaultCause::kSsrShort, z, now_s);
+      if (t.value - w.off_min_c >= cfg_.ssr_short_rise_c) {
+        out_.zone_ssr_short_bits = static_cast<std::uint16_t>(out_.zone_ssr_short_bits | (1u << z));
+        latch(FaultCause::kSsrShort, z, now_s);
+      }
     } else {
       w.off_min_c = 1e9;
     }
@@ -197,6 +204,80 @@ void ControlCore::check_heaters(const Inputs& in, double now_s) {
       below_error_c_s_ += (band - s.value) * dt;
       if (below_error_c_s_ > cfg_.runaway_max_error_c_s) latch(FaultCause::kSheetBelowTarget, -1, now_s);
     }
+  }
+}
+
+double nominal_current_a(const ZoneConfig& z) {
+  return z.nominal_current_a > 0.0 ? z.nominal_current_a : z.power_w / 230.0;
+}
+
+void ControlCore::check_zone_current(const Inputs& in, int z, double now_s) {
+  // Judged against what this zone's SSR was told on the previous tick (the current the CT
+  // reads now flowed under it). A mismatch must last current_fault_s: the CT is polled and
+  // filtered, and the SSR switches at the next zero crossing.
+  const auto zs = static_cast<std::size_t>(z);
+  auto& w = zw_[zs];
+  const auto& zc = cfg_.zones[zs];
+  const auto& cur = in.zones[zs].current_a;
+  if (!zc.has_current_sensor || !cur.valid || cur.updated_s < 0.0 || !sensor_fresh(cur, now_s)) {
+    w.on_no_current_s = w.off_current_s = -1.0;
+    return;
+  }
+  const double nominal = nominal_current_a(zc);
+  const bool commanded = out_.heater_contactor && out_.zone_ssr_on[zs];
+  const bool none = cur.value < cfg_.current_on_fraction * nominal;
+  const bool some = cur.value > cfg_.current_off_fraction * nominal;
+  if (commanded && none) {
+    if (w.on_no_current_s < 0.0) w.on_no_current_s = now_s;
+  } else {
+    w.on_no_current_s = -1.0;
+  }
+  // Current with the SSR off can only flow with the contactor closed (it is in series); a
+  // welded contactor with a welded SSR is the e-stop chain's job.
+  if (!out_.zone_ssr_on[zs] && some) {
+    if (w.off_current_s < 0.0) w.off_current_s = now_s;
+  } else {
+    w.off_current_s = -1.0;
+  }
+  if (w.on_no_current_s >= 0.0 && now_s - w.on_no_current_s >= cfg_.current_fault_s) {
+    out_.zone_burnout_bits = static_cast<std::uint16_t>(out_.zone_burnout_bits | (1u << z));
+    latch(FaultCause::kHeaterBurnout, z, now_s);
+  }
+  if (w.off_current_s >= 0.0 && now_s - w.off_current_s >= cfg_.current_fault_s) {
+    out_.zone_ssr_short_bits = static_cast<std::uint16_t>(out_.zone_ssr_short_bits | (1u << z));
+    latch(FaultCause::kSsrShort, z, now_s);
+  }
+}
+
+void ControlCore::check_zone_rise(int z, double temperature_c, double now_s) {
+  // Klipper's verify_heater, on the zone: once a zone is driven at zone_watch_min_duty or
+  // more (a heat begins, or its duty steps up by 10 points), its temperature must gain
+  // zone_heating_gain_c within zone_check_gain_time_s. Met once, the watch rests until the
+  // next step up (a zone at its equilibrium does not rise, and must not trip). This is the
+  // zones' only heating proof where there is no CT: a dead element, an open fuse, or a
+  // thermocouple that has come off its heater.
+  const auto zs = static_cast<std::size_t>(z);
+  auto& w = zw_[zs];
+  const double duty = out_.heater_contactor ? out_.zone_duty[zs] : 0.0;
+  if (duty < cfg_.zone_watch_min_duty) {
+    w.rise_armed = w.rise_seen = false;
+    w.last_duty = duty;
+    return;
+  }
+  if ((!w.rise_armed && !w.rise_seen) || duty > w.last_duty + 0.1) {
+    w.rise_armed = true;
+    w.rise_seen = false;
+    w.rise_ref_c = temperature_c;
+    w.rise_ref_s = now_s;
+  }
+  w.last_duty = duty;
+  if (!w.rise_armed) return;
+  if (temperature_c >= w.rise_ref_c + cfg_.zone_heating_gain_c) {
+    w.rise_armed = false;
+    w.rise_seen = true;
+  } else if (now_s - w.rise_ref_s >= cfg_.zone_check_gain_time_s) {
+    out_.zone_loop_break_bits = static_cast<std::uint16_t>(out_.zone_loop_break_bits | (1u << z));
+    latch(FaultCause::kZoneNoRise, z, now_s);
   }
 }
 
@@ -454,6 +535,7 @@ const Outputs& ControlCore::tick(const Inputs& in, double now_s) {
         out_.fault_cause = FaultCause::kNone;
         out_.fault_bits = 0;
         out_.fault_zone = -1;
+        out_.zone_burnout_bits = out_.zone_ssr_short_bits = out_.zone_loop_break_bits = 0;
         enter(State::kIdle, now_s);
       }
     } else if (out_.state == State::kAborted) {

@@ -56,6 +56,7 @@ void apply_io_equipment(FirmwareConfig& cfg, const hal::IoConfig& io, const std:
     auto& zc = cfg.zones[static_cast<std::size_t>(z)];
     zc.power_w = hz.power_w;
     zc.has_temperature_sensor = hz.temperature_controller.has_value();
+    zc.has_current_sensor = hz.temperature_controller && hz.temperature_controller->current_transformer;
   }
   cfg.has_ir_sensor = io.sheet_temperature_sensor.has_value();
   cfg.has_pressure_sensor = io.vacuum_sensor.has_value();
@@ -350,6 +351,7 @@ void HalMachineIo::poll() {
       zi.temperature_c = {r->pv_c, !(r->status.input_error || r->status.ad_error), t};
       zi.status_heater_burnout = r->status.heater_burnout;
       zi.status_ssr_short = r->status.ssr_short;
+      zi.current_a = {r->heater_current_a, m.cfg.zones[z].has_current_sensor, t};
     } else if (!is_timeout(r.error())) {
       zi.temperature_c.valid = false;  // the device answered, with nonsense
       zi.temperature_c.updated_s = t;

@@ -44,14 +44,13 @@ void encode_input_registers(const Outputs& out, const Inputs& in, int zone_count
                             std::uint32_t watchdog_feeds) {
   std::fill(regs.begin(), regs.end(), 0);
   const std::size_t zc = static_cast<std::size_t>(std::clamp(zone_count, 0, kMaxZones));
-  std::uint16_t ssr = 0, hb = 0, hs = 0;
+  std::uint16_t ssr = 0;
   for (std::size_t z = 0; z < zc; ++z) {
     ssr = static_cast<std::uint16_t>(ssr | (out.zone_ssr_on[z] ? 1u << z : 0u));
-    hb = static_cast<std::uint16_t>(hb | (in.zones[z].status_heater_burnout ? 1u << z : 0u));
-    hs = static_cast<std::uint16_t>(hs | (in.zones[z].status_ssr_short ? 1u << z : 0u));
   }
-  hb = static_cast<std::uint16_t>(hb | out.zone_burnout_bits);
-  hs = static_cast<std::uint16_t>(hs | out.zone_ssr_short_bits);
+  // Only what the firmware judged itself (current and temperature against its own SSR
+  // outputs); a temperature controller's HB/HS bits judge its own, unused, output.
+  const std::uint16_t hb = out.zone_burnout_bits, hs = out.zone_ssr_short_bits;
   for (const auto& r : hal::controller_register_map()) {
     if (r.table != hal::RegisterTable::kInputRegister) continue;
     if (r.address + r.words > regs.size()) continue;

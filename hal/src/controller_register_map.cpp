@@ -129,8 +129,8 @@ std::vector<ControllerRegister> build() {
         "6 blow-off valve, 7 cooling fan, 8 heater power limited by the peak, 9 pre-stretch air valve, 10 plug down "
         "(output or axis away from home), 11 heaters at standby power.");
   b.add(V::kZoneSsrBits, "zone_ssr_bits", kI, "", 1, false, kR, 0, 65535, "Zone SSR outputs this tick, bit z = zone z+1.");
-  b.add(V::kZoneBurnoutBits, "zone_burnout_bits", kI, "", 1, false, kR, 0, 65535, "Per zone: no heater current with its SSR on (CT input), or the temperature controller's HB bit: open element.");
-  b.add(V::kZoneSsrShortBits, "zone_ssr_short_bits", kI, "", 1, false, kR, 0, 65535, "Per zone: heater current with its SSR off (CT), the controller's HS bit, or its temperature rising with every output off.");
+  b.add(V::kZoneBurnoutBits, "zone_burnout_bits", kI, "", 1, false, kR, 0, 65535, "Per zone, latched until reset: no heater current with its SSR on (CT input): open element or burnout.");
+  b.add(V::kZoneSsrShortBits, "zone_ssr_short_bits", kI, "", 1, false, kR, 0, 65535, "Per zone, latched until reset: heater current with its SSR off (CT), or its temperature rising with every output off.");
   b.add(V::kHeatPowerW, "heat_power_w", kI, "W", 1, false, kR, 0, 65535, "Zone power switched on this tick (never above the peak).");
   b.add(V::kZoneCount, "zone_count", kI, "", 1, false, kR, 0, 16, "Configured heater zones.");
   for (int z = 0; z < kControllerMaxZones; ++z)
@@ -155,8 +155,8 @@ std::vector<ControllerRegister> build() {
   b.add(V::kPlugPositionMm, "plug_position_mm", kI, "mm", 0.1, true, kR, -3276.8, 3276.7,
         "Plug axis position below home (plug axis machines; 0 otherwise).");
   b.add(V::kZoneLoopBreakBits, "zone_loop_break_bits", kI, "", 1, false, kR, 0, 65535,
-        "Per zone: at full output without a temperature rise (loop break), or heating with its output off past the "
-        "runaway watch.");
+        "Per zone, latched until reset: at full output without a temperature rise (loop break), or driven without "
+        "the expected gain (zone_no_rise, verify_heater on the zone).");
   for (int z = 0; z < kControllerMaxZones; ++z)
     b.add(V::kZoneCurrentA, "zone_" + std::to_string(z + 1) + "_current_a", kI, "A", 0.01, false, kR, 0, 655.35,
           "Heater zone " + std::to_string(z + 1) + " current from its CT input (0 where the zone has none).", z);

@@ -313,6 +313,11 @@ TemperatureControllerConfig parse_temperature_controller(const json& j, const st
     c.profile.sp_read.scale = scale;
     c.profile.sp_write.scale = scale;
   }
+  if (auto* v = f.get("current_transformer")) {
+    c.current_transformer = as_bool(*v, f.at("current_transformer"));
+    if (c.current_transformer && !c.profile.heater_current.present)
+      fail(f.at("current_transformer"), "profile " + id + " has no heater current input");
+  }
   apply_overrides(c.profile, f);
   f.finish();
   return c;

@@ -12,6 +12,7 @@ void Faults::resize(int zones) {
   const auto n = static_cast<std::size_t>(zones);
   heater_runaway.resize(n, false);
   heater_burnout.resize(n, false);
+  zone_sensor_detached.resize(n, false);
   zone_sensor_open.resize(n, false);
   zone_sensor_out_of_range.resize(n, false);
 }
@@ -28,7 +29,7 @@ bool Faults::any() const {
   };
   bool comm_any = false;
   for (const auto& [name, f] : comm) comm_any = comm_any || f != CommFault::kNone;
-  return estop_pressed || guard_open || any_of(heater_runaway) || any_of(heater_burnout) ||
+  return estop_pressed || guard_open || any_of(heater_runaway) || any_of(heater_burnout) || any_of(zone_sensor_detached) ||
          any_of(zone_sensor_open) || any_of(zone_sensor_out_of_range) || ir_sensor_open ||
          ir_sensor_out_of_range || pressure_sensor_open || vacuum_leak || platform_stall ||
          limits_contradictory || comm_any;
@@ -39,7 +40,8 @@ const std::vector<FaultDescription>& fault_catalogue() {
       {"estop", "the e-stop is pressed (hardware: heater contactor and drive lose power)"},
       {"guard_open", "the guard/door switch reads open"},
       {"heater_runaway:ZONE", "shorted SSR: zone ZONE (1-based) heats at full power with its drive off"},
-      {"heater_burnout:ZONE", "element open: zone ZONE never heats, its controller sets the HB bit"},
+      {"heater_burnout:ZONE", "element open: zone ZONE never heats and draws no current (its CT reads 0)"},
+      {"zone_sensor_detached:ZONE", "zone ZONE's thermocouple has come off its heater: it reads the oven air, barely rising"},
       {"zone_sensor_open:ZONE", "zone ZONE's thermocouple is open: input error, PV over range"},
       {"zone_sensor_out_of_range:ZONE", "zone ZONE's PV reads beyond the input range"},
       {"ir_sensor_open", "the sheet IR pyrometer is disconnected"},
@@ -98,6 +100,7 @@ void set_fault(Faults& f, std::string_view name, bool on) {
   else if (key == "guard_open") flag(f.guard_open);
   else if (key == "heater_runaway") zone(f.heater_runaway);
   else if (key == "heater_burnout") zone(f.heater_burnout);
+  else if (key == "zone_sensor_detached") zone(f.zone_sensor_detached);
   else if (key == "zone_sensor_open") zone(f.zone_sensor_open);
   else if (key == "zone_sensor_out_of_range") zone(f.zone_sensor_out_of_range);
   else if (key == "ir_sensor_open") flag(f.ir_sensor_open);

@@ -65,7 +65,6 @@ void MockTemperatureController::refresh(const Plant& plant) {
   const auto z = static_cast<std::size_t>(zone_);
   if (z >= plant.readings().zone_thermocouple_c.size()) return;
   const SensorReadings& r = plant.readings();
-  const Faults& f = plant.faults();
   const bool input_error = r.zone_sensor_error[z];
   const double pv = r.zone_thermocouple_c[z];
   mv_percent_ = (running_ && !input_error) ? std::clamp((setpoint_c_ - pv) / band_c_ * 100.0, 0.0, 100.0) : 0.0;
@@ -92,8 +91,13 @@ void MockTemperatureController::refresh(const Plant& plant) {
   std::uint16_t status = 0;
   const auto& b = profile_.bits;
   status = with_bit(status, b.output_on, mv_percent_ > 0.0);
-  status = with_bit(status, b.heater_burnout, f.heater_burnout[z]);
-  status = with_bit(status, b.ssr_short, f.heater_runaway[z]);
+  // HB / HS as the controller judges them: its CT current against ITS OWN output. The
+  // firmware switches the zone's SSR itself, so these bits say nothing about the SSR.
+  const double amps = plant.state().zone_current_a[z];
+  const double nominal = plant.params().element_power_w / plant.params().supply_voltage_v;
+  const bool own_output = mv_percent_ > 0.0;
+  status = with_bit(status, b.heater_burnout, own_output && amps < 0.5 * nominal);
+  status = with_bit(status, b.ssr_short, !own_output && amps > 0.2 * nominal);
   status = with_bit(status, b.input_error, input_error);
   if (profile_.status.present) bank().set_raw(profile_.status, status);
 }

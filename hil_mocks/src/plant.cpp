@@ -271,7 +271,10 @@ void Plant::update_readings() {
   const PlantParams& p = params_;
   SensorReadings& r = readings_;
   for (std::size_t i = 0; i < state_.element_c.size(); ++i) {
-    r.zone_thermocouple_c[i] = faults_.zone_sensor_out_of_range[i] ? kOutOfRangeReadingC : state_.element_c[i];
+    const double element = state_.element_c[i];
+    const double seen = faults_.zone_sensor_detached[i] ? p.ambient_c + p.detached_sensor_coupling * (element - p.ambient_c)
+                                                        : element;
+    r.zone_thermocouple_c[i] = faults_.zone_sensor_out_of_range[i] ? kOutOfRangeReadingC : seen;
     r.zone_sensor_error[i] = faults_.zone_sensor_open[i];
   }
   r.ir_sheet_c = state_.sheet_mean_c;

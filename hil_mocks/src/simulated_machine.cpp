@@ -161,7 +161,10 @@ json SimulatedMachine::machine_config_json() const {
               {"ssr", point(hal::RegisterTable::kCoil, MockIoModule::kZoneSsrCoilBase + z)}};
     if (!options_.temperature_profile.empty()) {
       zone["temperature_controller"] = {
-          {"profile", options_.temperature_profile}, {"bus", bus}, {"unit_id", SimulatedUnitIds::kFirstZone + z}};
+          {"profile", options_.temperature_profile},
+          {"bus", bus},
+          {"unit_id", SimulatedUnitIds::kFirstZone + z},
+          {"current_transformer", true}};  // the plant's zone current feeds the CT input
     }
     zones.push_back(zone);
   }

@@ -14,6 +14,9 @@ inline FirmwareConfig rig_config() {
   c.heater_peak_power_w = 2500.0;
   c.has_vacuum_tank = true;
   c.has_blowoff = true;
+  // The rig's zone temperatures stay where a test puts them (a zone that never warms): the
+  // zone verify_heater watch is tested on its own (TimedFaults.ZoneNoRise*), not in every test.
+  c.zone_check_gain_time_s = 1800.0;
   return c;
 }
 

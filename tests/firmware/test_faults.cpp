@@ -35,10 +35,8 @@ std::vector<Injection> injections() {
        [](Rig& r) { r.in.zones[1].temperature_c.value = 25; }},
       {"zone_over", FaultCause::kZoneOverTemperature, false, [](Rig& r) { r.in.zones[3].temperature_c.value = 460; },
        [](Rig& r) { r.in.zones[3].temperature_c.value = 25; }},
-      {"burnout", FaultCause::kHeaterBurnout, false, [](Rig& r) { r.in.zones[0].status_heater_burnout = true; },
-       [](Rig& r) { r.in.zones[0].status_heater_burnout = false; }},
-      {"hs", FaultCause::kSsrShort, false, [](Rig& r) { r.in.zones[1].status_ssr_short = true; },
-       [](Rig& r) { r.in.zones[1].status_ssr_short = false; }},
+      // (Heater burnout and SSR short are judged over time from current and temperature:
+      // TimedFaults.Ct*, and through the plant in HilCycle.)
       {"ir_sensor", FaultCause::kSensorFault, false, [](Rig& r) { r.in.sheet_temperature_c.valid = false; },
        [](Rig& r) { r.in.sheet_temperature_c.valid = true; }},
       {"sheet_over", FaultCause::kSheetOverTemperature, false, [](Rig& r) { r.in.sheet_temperature_c.value = 230; },
@@ -95,7 +93,7 @@ TEST(Faults, EveryFaultFromEveryStateIsSafeInTheSameTickAndLatched) {
       ++checked;
     }
   }
-  EXPECT_EQ(checked, 12 * 10 + 2 * 7);
+  EXPECT_EQ(checked, 10 * 10 + 2 * 7);
 }
 
 TEST(Faults, EstopReleaseNeverRestarts) {

@@ -133,11 +133,14 @@ namespace {
 
 // (b) The whole controller against the simulated machine, in lock step.
 struct HilRig {
-  explicit HilRig(bool lines_over_modbus, Recipe recipe = cycle_recipe()) {
+  explicit HilRig(bool lines_over_modbus, Recipe recipe = cycle_recipe(), bool with_ct = true) {
     hil::SimulatedMachineOptions mo;
     mo.lines_over_modbus = lines_over_modbus;
     sim = std::make_unique<hil::SimulatedMachine>(mo);
-    auto io = hal::parse_io_config(sim->machine_config_json().at("io"));
+    nlohmann::json machine = sim->machine_config_json();
+    if (!with_ct)
+      for (auto& z : machine["io"]["heater_zones"]) z["temperature_controller"].erase("current_transformer");
+    auto io = hal::parse_io_config(machine.at("io"));
     if (!io) throw FwError(io.error().message);
     cfg = parse_firmware_config(nlohmann::json{{"heater_peak_power_w", 3000}, {"platform_travel_mm", 150},
                                                {"host_heartbeat_timeout_s", 0}},
@@ -159,6 +162,10 @@ struct HilRig {
     const Outputs& o = rt->tick_once();
     log.see(o.state, clock->now_s());
     return o;
+  }
+  void run_for(double s) {
+    const double end = clock->now_s() + s;
+    while (clock->now_s() < end) step();
   }
   bool run_until(State s, double max_s) {
     const double end = clock->now_s() + max_s;
@@ -267,26 +274,96 @@ TEST(HilCycle, EstopDuringRaiseStopsThePlatformInTheSameTick) {
   EXPECT_EQ(r.out().state, State::kFault);  // releasing the e-stop does not restart
 }
 
-TEST(HilCycle, ShortedSsrIsDetectedWithEveryOutputOff) {
-  HilRig r(false);
-  r.sim->set_fault("heater_runaway:2");
-  ASSERT_TRUE(r.run_until(State::kFault, 120));
+// Heater faults from physics, injected into the plant (never as a status bit): the plant
+// makes the zone's current and temperature follow the fault, the mock controller's CT input
+// reads that current, and the firmware judges it against its own SSR outputs.
+namespace {
+Recipe staggered_recipe() {
+  Recipe r = quick_recipe();
+  r.heat_time_s = 100;
+  r.zone_percent = {100, 60, 100, 60};  // every zone's SSR is off part of each window
+  return r;
+}
+// Ticks from Heat until a fault; returns the seconds it took (−1: none within max_s).
+double heat_until_fault(HilRig& r, const char* fault, double max_s, bool inject_before_start = false) {
+  r.sim->set_sheet_clamped(true);
+  if (!r.run_until(State::kReady, 2)) return -1;
+  if (inject_before_start) r.sim->set_fault(fault);
+  r.mb->post_command(Command::kStart);
+  if (!r.run_until(State::kHeat, 1)) return -1;
+  if (!inject_before_start) r.sim->set_fault(fault);
+  const double t0 = r.clock->now_s();
+  if (!r.run_until(State::kFault, max_s)) return -1;
+  return r.clock->now_s() - t0;
+}
+}  // namespace
+
+TEST(HilCycle, WeldedSsrIsSeenByItsCurrentOnceTheContactorCloses) {
+  HilRig r(false, staggered_recipe());
+  // Welded before the cycle: harmless while the contactor is open (no current, no heat).
+  const double took = heat_until_fault(r, "heater_runaway:2", 10, /*inject_before_start=*/true);
+  ASSERT_GE(took, 0.0) << state_name(r.out().state);
   EXPECT_EQ(r.out().fault_cause, FaultCause::kSsrShort);
   EXPECT_EQ(r.out().fault_zone, 1);
+  EXPECT_LE(took, 2 * r.cfg.heater_time_base_s + 1.0);  // its first off slot + the CT delay
+  EXPECT_EQ(r.out().zone_ssr_short_bits, 1u << 1);
   r.step();
   EXPECT_FALSE(r.sim->inputs().heater_contactor);
 }
 
-TEST(HilCycle, HeaterBurnoutFromTheControllerStatus) {
-  HilRig r(false, quick_recipe());
-  r.sim->set_sheet_clamped(true);
-  ASSERT_TRUE(r.run_until(State::kReady, 2));
-  r.mb->post_command(Command::kStart);
-  ASSERT_TRUE(r.run_until(State::kHeat, 1));
-  r.sim->set_fault("heater_burnout:3");
-  ASSERT_TRUE(r.run_until(State::kFault, 10));
+TEST(HilCycle, BurntElementIsSeenByNoCurrentWithItsSsrOn) {
+  HilRig r(false, staggered_recipe());
+  const double took = heat_until_fault(r, "heater_burnout:3", 10);
+  ASSERT_GE(took, 0.0) << state_name(r.out().state);
   EXPECT_EQ(r.out().fault_cause, FaultCause::kHeaterBurnout);
   EXPECT_EQ(r.out().fault_zone, 2);
+  EXPECT_LE(took, 2 * r.cfg.heater_time_base_s + 1.0);
+  EXPECT_EQ(r.out().zone_burnout_bits, 1u << 2);
+  r.step();
+  EXPECT_FALSE(r.sim->inputs().heater_contactor);
+  EXPECT_TRUE(outputs_are_safe(r.out()));
+}
+
+TEST(HilCycle, WithoutACtABurntElementIsSeenByTheZoneWatch) {
+  HilRig r(false, staggered_recipe(), /*with_ct=*/false);
+  const double took = heat_until_fault(r, "heater_burnout:1", 120);
+  ASSERT_GE(took, 0.0) << state_name(r.out().state);
+  EXPECT_EQ(r.out().fault_cause, FaultCause::kZoneNoRise) << fault_name(r.out().fault_cause);
+  EXPECT_EQ(r.out().fault_zone, 0);
+  EXPECT_LE(took, r.cfg.zone_check_gain_time_s + 1.0);
+  EXPECT_GE(took, r.cfg.zone_check_gain_time_s - 1.0);  // not before the watch period
+}
+
+TEST(HilCycle, AThermocoupleOffItsHeaterIsSeenByTheZoneWatch) {
+  HilRig r(false, staggered_recipe());
+  const double took = heat_until_fault(r, "zone_sensor_detached:4", 120);
+  ASSERT_GE(took, 0.0) << state_name(r.out().state);
+  EXPECT_EQ(r.out().fault_cause, FaultCause::kZoneNoRise) << fault_name(r.out().fault_cause);
+  EXPECT_EQ(r.out().fault_zone, 3);
+  EXPECT_TRUE(outputs_are_safe(r.out()));
+}
+
+TEST(HilCycle, EveryHeaterFaultClassThroughThePlantEndsSafeInItsTick) {
+  for (const char* fault : {"heater_runaway:2", "heater_burnout:1", "zone_sensor_detached:3", "zone_sensor_open:4"}) {
+    HilRig r(false, staggered_recipe());
+    r.sim->set_sheet_clamped(true);
+    ASSERT_TRUE(r.run_until(State::kReady, 2));
+    r.mb->post_command(Command::kStart);
+    ASSERT_TRUE(r.run_until(State::kHeat, 1));
+    r.sim->set_fault(fault);
+    bool latched = false;
+    for (int i = 0; i < 150 * 100 && !latched; ++i) {
+      const Outputs& o = r.step();
+      latched = o.state == State::kFault;
+      if (latched) {
+        EXPECT_TRUE(outputs_are_safe(o)) << fault;  // the tick that latches is safe
+      }
+    }
+    EXPECT_TRUE(latched) << fault;
+    for (int i = 0; i < 50; ++i) r.step();
+    EXPECT_EQ(r.out().state, State::kFault) << fault;  // latched
+    EXPECT_FALSE(r.sim->inputs().heater_contactor) << fault;
+  }
 }
 
 TEST(HilCycle, SilentIoModuleAndGarbageFromTheDriveAreIoFailures) {

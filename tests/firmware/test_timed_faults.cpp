@@ -212,3 +212,74 @@ TEST(TimedFaults, HeatTimeoutAndVentTimeout) {
   EXPECT_EQ(v.core.outputs().fault_cause, FaultCause::kVentTimeout);
   EXPECT_NEAR(seen_after(v, t1), v.cfg.vent_timeout_s + v.in.recipe.blowoff_s, 1.5 * kTickPeriodS);
 }
+
+// The CT judged against the zone's own SSR, in the core: the mismatch must last
+// current_fault_s (not one tick less), then latches with the zone.
+TEST(TimedFaults, CtNoCurrentWithTheSsrOnIsBurnoutAfterTheFilterTime) {
+  FirmwareConfig c = tf::fw::testing::rig_config();
+  c.zones[1].has_current_sensor = true;
+  Rig r(c);
+  r.in.recipe.zone_percent = {0, 100, 0, 0};
+  ASSERT_TRUE(r.drive_to(State::kHeat));
+  double t_on = -1;
+  for (int i = 0; i < 1000 && r.state() == State::kHeat; ++i) {
+    const bool ssr = r.core.outputs().zone_ssr_on[1] && r.core.outputs().heater_contactor;
+    r.in.zones[1].current_a = {0.0, true, r.t};  // open element: never any current
+    if (ssr && t_on < 0) t_on = r.t;
+    r.tick();
+  }
+  EXPECT_EQ(r.core.outputs().fault_cause, FaultCause::kHeaterBurnout);
+  EXPECT_EQ(r.core.outputs().fault_zone, 1);
+  EXPECT_NEAR(r.t - t_on, c.current_fault_s + 2 * kTickPeriodS, 2 * kTickPeriodS);
+  EXPECT_TRUE(outputs_are_safe(r.core.outputs()));
+}
+
+TEST(TimedFaults, CtCurrentWithTheSsrOffIsAnSsrShortAndNominalCurrentIsNot) {
+  FirmwareConfig c = tf::fw::testing::rig_config();
+  for (auto& z : c.zones) z.has_current_sensor = true;
+  Rig r(c);
+  r.in.recipe.zone_percent = {50, 50, 50, 50};
+  ASSERT_TRUE(r.drive_to(State::kHeat));
+  const double nominal = c.zones[0].power_w / 230.0;
+  // A healthy machine: current exactly when the SSR is on (as the previous tick commanded).
+  for (int i = 0; i < 600; ++i) {
+    for (int z = 0; z < 4; ++z)
+      r.in.zones[static_cast<std::size_t>(z)].current_a = {r.core.outputs().zone_ssr_on[static_cast<std::size_t>(z)] ? nominal : 0.0,
+                                                           true, r.t};
+    r.tick();
+  }
+  ASSERT_EQ(r.state(), State::kHeat) << fault_name(r.core.outputs().fault_cause);
+  // Zone 3's SSR welded: current whatever it is told.
+  for (int i = 0; i < 600 && r.state() == State::kHeat; ++i) {
+    for (int z = 0; z < 4; ++z)
+      r.in.zones[static_cast<std::size_t>(z)].current_a = {
+          z == 2 || r.core.outputs().zone_ssr_on[static_cast<std::size_t>(z)] ? nominal : 0.0, true, r.t};
+    r.tick();
+  }
+  EXPECT_EQ(r.core.outputs().fault_cause, FaultCause::kSsrShort);
+  EXPECT_EQ(r.core.outputs().fault_zone, 2);
+  EXPECT_EQ(r.core.outputs().zone_ssr_short_bits, 1u << 2);
+}
+
+TEST(TimedFaults, ZoneNoRiseAfterItsWatchPeriodNotBefore) {
+  FirmwareConfig c = tf::fw::testing::rig_config();
+  c.zone_check_gain_time_s = 30;
+  Rig r(c);
+  r.in.recipe.zone_percent = {100, 0, 0, 0};
+  r.in.recipe.heat_timeout_s = 600;
+  ASSERT_TRUE(r.drive_to(State::kHeat));
+  r.in.sheet_temperature_c.value = 30;
+  // Zone 1 gains 9 °C in the period (< 10): a fault at 30 s, not at 29.
+  const double t0 = r.t;
+  while (r.state() == State::kHeat && r.t - t0 < 40) {
+    r.in.zones[0].temperature_c.value = 25.0 + 9.0 * std::min(1.0, (r.t - t0) / 30.0);
+    r.in.sheet_temperature_c.value = 30 + (r.t - t0) * 0.1;
+    r.tick();
+    if (r.t - t0 < 29.5) {
+      ASSERT_EQ(r.state(), State::kHeat) << fault_name(r.core.outputs().fault_cause) << " at " << r.t - t0;
+    }
+  }
+  EXPECT_EQ(r.core.outputs().fault_cause, FaultCause::kZoneNoRise);
+  EXPECT_EQ(r.core.outputs().fault_zone, 0);
+  EXPECT_NEAR(r.t - t0, 30.0, 0.1);
+}

@@ -194,5 +194,5 @@ TEST(Faults, NamesAreParsedStrictly) {
     }
   }
   EXPECT_FALSE(f.any());
-  EXPECT_EQ(tf::hil::fault_catalogue().size(), 15u);
+  EXPECT_EQ(tf::hil::fault_catalogue().size(), 16u);
 }

@@ -102,7 +102,10 @@ TEST(MockDevices, E5ccServesPvScaledAndTakesSetpoint) {
   EXPECT_GT(r.machine->state().element_c[0], 60.0);
   auto st = tc1.read_status();
   ASSERT_TRUE(st.ok());
-  EXPECT_FALSE(st->any_fault());
+  // Its own output is on (MV 100 %) and no current flows (nothing drives the zone's SSR
+  // here): the controller flags heater burnout, judging its own output, not the SSR's.
+  EXPECT_TRUE(st->heater_burnout);
+  EXPECT_FALSE(st->ssr_short);
   // A write without "communications writing ON" is refused by an E5CC (raw FC 06).
   Rig fresh = make_rig();
   EXPECT_FALSE(fresh.bus->write_register(1, 0x2103, 500, "raw sp").ok());
@@ -201,8 +204,13 @@ TEST(MockDevices, SensorsAndLinesFollowThePlant) {
   auto tc4 = zone_controller(r, 3);
   auto st4 = tc4.read_status();
   ASSERT_TRUE(st4.ok());
-  EXPECT_TRUE(st4->heater_burnout);
+  // HB/HS judge the controller's own output (off here, setpoint at ambient) against the
+  // current: no current, own output off: neither bit.
+  EXPECT_FALSE(st4->heater_burnout);
   EXPECT_FALSE(st4->ssr_short);
+  auto amps = tc4.read_heater_current_a();
+  ASSERT_TRUE(amps.ok());
+  EXPECT_DOUBLE_EQ(*amps, 0.0);
 }
 
 TEST(MockDevices, SilentSlowAndGarbageDevicesFailAtTheClient) {

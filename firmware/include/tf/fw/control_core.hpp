@@ -130,7 +130,15 @@ class ControlCore {
     double lb_start_s = -1.0;     // loop break: full output since
     double lb_start_c = 0.0;
     double off_min_c = 1e9;       // ssr short: min temperature since all-off settle
+    double on_no_current_s = -1.0;  // CT: output on and no current since
+    double off_current_s = -1.0;    // CT: output off and current since
+    bool rise_armed = false;      // verify_heater on the zone: waiting for its gain
+    bool rise_seen = false;       // gained since the heat (or the last duty step up) began
+    double rise_ref_c = 0.0, rise_ref_s = 0.0;
+    double last_duty = 0.0;
   };
+  void check_zone_current(const Inputs& in, int z, double now_s);
+  void check_zone_rise(int z, double temperature_c, double now_s);
   void enter(State s, double now_s);
   void track_sheet(const Inputs& in);
   void latch(FaultCause cause, int zone, double now_s);

@@ -83,7 +83,7 @@ struct FirmwareConfig {
   // Zone verify_heater: a zone heating toward a higher temperature must gain
   // zone_heating_gain_c within zone_check_gain_time_s while its duty is at least
   // zone_watch_min_duty (zones without a current sensor rely on this and on loop break).
-  double zone_heating_gain_c = 2.0;
+  double zone_heating_gain_c = 10.0;
   double zone_check_gain_time_s = 60.0;
   double zone_watch_min_duty = 0.5;
   // Closed loop on the sheet (PI on the IR temperature, output scales the zone profile).

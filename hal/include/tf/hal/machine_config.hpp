@@ -81,6 +81,9 @@ struct TemperatureControllerConfig {
   std::string bus;
   int unit_id = 1;
   TemperatureControllerProfile profile;  // the built-in profile with the config's overrides applied
+  // "current_transformer": true: a CT on the zone's supply feeds this controller's heater
+  // current input, so the firmware judges the zone's current against its own SSR output.
+  bool current_transformer = false;
 };
 
 struct HeaterZoneConfig {

@@ -22,7 +22,8 @@ struct Faults {
   bool estop_pressed = false;          // the e-stop is pressed (its input reads true)
   bool guard_open = false;             // the guard switch reads open
   std::vector<bool> heater_runaway;    // per zone: shorted SSR, the zone heats with its drive off
-  std::vector<bool> heater_burnout;    // per zone: element open, never heats; HB status set
+  std::vector<bool> heater_burnout;    // per zone: element open, never heats, draws no current
+  std::vector<bool> zone_sensor_detached;  // per zone: thermocouple off its heater, reads the oven air
   std::vector<bool> zone_sensor_open;  // per zone: thermocouple open (input error, PV over range)
   std::vector<bool> zone_sensor_out_of_range;  // per zone: PV beyond the input range
   bool ir_sensor_open = false;         // IR pyrometer disconnected

@@ -46,6 +46,7 @@ struct PlantParams {
   double element_power_w = 1000.0;          // rated power of one zone (chosen)
   double supply_voltage_v = 230.0;          // for the heater current a controller's CT reads
   double element_emissivity = 0.9;          // ceramic emitter (typical datasheet value)
+  double detached_sensor_coupling = 0.02;   // a thermocouple off its heater sees this share of its rise (chosen)
 
   // Sheet (defaults: 2 mm ABS, 300 x 300 mm clamp frame).
   double sheet_width_m = 0.30;
