@@ -17,6 +17,7 @@
 #include "tf/fw/register_codec.hpp"
 #include "tf/hal/controller_register_map.hpp"
 #include "tf/hal/serial_ports.hpp"
+#include "tf/hal/watchdog.hpp"
 #include "tf/version.hpp"
 
 namespace tf::fw::app {
@@ -28,6 +29,8 @@ struct Options {
   ModbusServerOptions server;
   std::string recipe_file;
   double duration_s = 0.0;  // 0: until SIGINT/SIGTERM
+  std::string watchdog_device;  // e.g. /dev/watchdog; empty: none
+  double watchdog_timeout_s = 2.0;
 };
 
 namespace {
@@ -55,8 +58,23 @@ int run_machine(const Options& o, const nlohmann::json& file) {
   if (!o.recipe_file.empty()) recipe = recipe_from_json(read_json_file(o.recipe_file), recipe, o.recipe_file);
   hal::SteadyClock clock;
   HalMachineIo mio(*io, cfg, clock);
+  // Safe outputs on every way out of here, an exception included (the signals end the loop
+  // below; a crash or SIGKILL is the watchdog's).
+  struct SafeOnExit {
+    HalMachineIo& io;
+    ~SafeOnExit() { io.write_safe_outputs(); }
+  } safe_on_exit{mio};
+  mio.write_safe_outputs();  // whatever the lines held before this process
+  std::unique_ptr<hal::Watchdog> watchdog;
+  if (!o.watchdog_device.empty()) {
+    auto wd = hal::open_linux_watchdog(o.watchdog_device, o.watchdog_timeout_s);
+    if (!wd) throw FwError("--watchdog: " + wd.error().message);
+    watchdog = std::move(*wd);
+    std::cerr << "thermoform-fw: watchdog " << o.watchdog_device << " armed, " << watchdog->timeout_s() << " s\n";
+  }
   HostMailbox mb(recipe);
   ControllerRuntime rt(cfg, mio, mb, clock);
+  rt.set_watchdog(watchdog.get());
   auto server = start_host_server(mb, cfg, o.modbus_tcp, o.modbus_rtu, o.server, "thermoform-fw");
   mio.poll();  // first values before the first tick
   mio.start_polling();
@@ -70,6 +88,7 @@ int run_machine(const Options& o, const nlohmann::json& file) {
   if (server) server->stop();
   mio.stop_polling();
   mio.write_safe_outputs();
+  if (watchdog) watchdog->disarm();  // a deliberate stop, outputs safe: no board reset
   return 0;
 }
 
@@ -98,6 +117,9 @@ int main(int argc, char** argv) {
       ->capture_default_str()->check(CLI::Range(0.5, 86400.0));
   cli.add_option("--unit-id", o.server.unit_id, "RTU unit id of the controller")->capture_default_str()->check(CLI::Range(1, 247));
   cli.add_option("--recipe", o.recipe_file, "Recipe JSON staged at start (fields: docs/firmware.md)");
+  cli.add_option("--watchdog", o.watchdog_device, "Hardware watchdog device fed while the loop is healthy (e.g. /dev/watchdog)");
+  cli.add_option("--watchdog-timeout-s", o.watchdog_timeout_s, "Watchdog timeout asked of the driver")
+      ->capture_default_str()->check(CLI::Range(1.0, 60.0));
   cli.add_option("--duration-s", o.duration_s, "Exit after this many seconds (0: run until SIGINT/SIGTERM)");
   cli.add_flag("--print-register-map", print_map, "Print the host register map as JSON and exit");
   cli.add_flag("--print-register-map-markdown", print_md, "Print docs/register-map.md and exit");
@@ -120,8 +142,7 @@ int main(int argc, char** argv) {
       std::cout << tf::hal::serial_ports_to_json(*ports).dump(2) << "\n";
       return 0;
     }
-    std::signal(SIGINT, on_signal);
-    std::signal(SIGTERM, on_signal);
+    for (int sig : {SIGINT, SIGTERM, SIGHUP, SIGQUIT}) std::signal(sig, on_signal);
     nlohmann::json file = nlohmann::json::object();
     if (!o.config_file.empty()) {
       std::ifstream f(o.config_file);

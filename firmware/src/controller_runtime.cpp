@@ -19,8 +19,11 @@ const Outputs& ControllerRuntime::tick_once() {
   mailbox_.collect(in_);
   if (self_heartbeat_) in_.heartbeat = static_cast<std::uint32_t>(ticks_);
   const Outputs& out = core_.tick(in_, now);
-  io_.write_outputs(out);
-  mailbox_.publish(out, in_, ticks_);
+  const bool written = io_.write_outputs(out);
+  const bool on_time = last_tick_s_ < 0.0 || now - last_tick_s_ <= watchdog_max_gap_s_;
+  last_tick_s_ = now;
+  if (watchdog_ && written && on_time && watchdog_->feed()) ++watchdog_feeds_;
+  mailbox_.publish(out, in_, ticks_, watchdog_feeds_);
   ++ticks_;
   return out;
 }

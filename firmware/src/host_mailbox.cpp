@@ -44,7 +44,7 @@ void HostMailbox::collect(Inputs& in) {
   }
 }
 
-void HostMailbox::publish(const Outputs& out, const Inputs& in, std::uint64_t tick) {
+void HostMailbox::publish(const Outputs& out, const Inputs& in, std::uint64_t tick, std::uint64_t watchdog_feeds) {
   std::unique_lock lock(status_m_, std::try_to_lock);
   if (!lock.owns_lock()) {
     skipped_.fetch_add(1, std::memory_order_relaxed);
@@ -53,6 +53,7 @@ void HostMailbox::publish(const Outputs& out, const Inputs& in, std::uint64_t ti
   status_.out = out;
   status_.in = in;
   status_.tick = tick;
+  status_.watchdog_feeds = watchdog_feeds;
 }
 
 }  // namespace tf::fw

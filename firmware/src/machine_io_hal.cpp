@@ -298,9 +298,22 @@ bool HalMachineIo::write_outputs(const Outputs& out) {
       o.written.reset();
     }
   };
-  for (std::size_t i = 0; i < m.outs.size(); ++i)
-    if (m.outs[i]) put(*m.outs[i], output_value(out, hal::kAllOutputSignals[i]));
-  for (std::size_t z = 0; z < m.ssrs.size(); ++z) put(m.ssrs[z], out.zone_ssr_on[z]);
+  // Off before on: every line going to its safe value is written before any line leaves it,
+  // so a changeover (tank valve to pump valve, vent closing as the pump starts, one zone
+  // handing its slot to the next) never has both on for a moment, and a write that fails
+  // midway leaves the machine nearer to safe.
+  Outputs safe = out;
+  apply_safe_outputs(safe);
+  for (int pass = 0; pass < 2; ++pass) {
+    const bool to_safe = pass == 0;
+    for (std::size_t i = 0; i < m.outs.size(); ++i) {
+      if (!m.outs[i]) continue;
+      const bool v = output_value(out, hal::kAllOutputSignals[i]);
+      if ((v == output_value(safe, hal::kAllOutputSignals[i])) == to_safe) put(*m.outs[i], v);
+    }
+    for (std::size_t z = 0; z < m.ssrs.size(); ++z)
+      if (out.zone_ssr_on[z] != to_safe) put(m.ssrs[z], out.zone_ssr_on[z]);
+  }
   {
     std::lock_guard lock(m.out_m);  // the poller holds this only to copy
     m.latest_out = out;
@@ -308,8 +321,6 @@ bool HalMachineIo::write_outputs(const Outputs& out) {
   }
   if (!ok) {
     // Anything that failed may be stuck on: put everything we can reach to safe now.
-    Outputs safe = out;
-    apply_safe_outputs(safe);
     for (std::size_t i = 0; i < m.outs.size(); ++i)
       if (m.outs[i] && !m.outs[i]->modbus) (void)m.outs[i]->line->write(output_value(safe, hal::kAllOutputSignals[i]));
     for (auto& s : m.ssrs)

@@ -11,6 +11,7 @@
 #include "tf/fw/host_mailbox.hpp"
 #include "tf/fw/machine_io.hpp"
 #include "tf/hal/clock.hpp"
+#include "tf/hal/watchdog.hpp"
 
 namespace tf::fw {
 
@@ -35,6 +36,14 @@ class ControllerRuntime {
   const ControlCore& core() const { return core_; }
   // The host heartbeat is fed by the runtime itself (standalone / demo without a host).
   void set_self_heartbeat(bool on) { self_heartbeat_ = on; }
+  // The hardware watchdog, fed after a tick only while the loop is healthy: the outputs were
+  // written, and this tick came at most max_gap_s after the previous one (a loop that stalls
+  // or keeps failing its writes lets the watchdog reset the board). Before start().
+  void set_watchdog(hal::Watchdog* wd, double max_gap_s = 10 * kTickPeriodS) {
+    watchdog_ = wd;
+    watchdog_max_gap_s_ = max_gap_s;
+  }
+  std::uint64_t watchdog_feeds() const { return watchdog_feeds_; }
 
  private:
   void loop(double period_s);
@@ -50,6 +59,10 @@ class ControllerRuntime {
   std::size_t lateness_capacity_;
   std::atomic<bool> stop_{false};
   std::atomic<bool> self_heartbeat_{false};
+  hal::Watchdog* watchdog_ = nullptr;
+  double watchdog_max_gap_s_ = 0.1;
+  double last_tick_s_ = -1.0;
+  std::uint64_t watchdog_feeds_ = 0;
   std::thread thread_;
 };
 

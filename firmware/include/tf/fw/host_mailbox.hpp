@@ -16,6 +16,7 @@ struct StatusSnapshot {
   Outputs out{};
   Inputs in{};
   std::uint64_t tick = 0;
+  std::uint64_t watchdog_feeds = 0;
 };
 
 class HostMailbox {
@@ -38,7 +39,7 @@ class HostMailbox {
   // --- tick side (never blocks) ---
   // Copies the staged recipe, the heartbeat and at most one pending command into `in`.
   void collect(Inputs& in);
-  void publish(const Outputs& out, const Inputs& in, std::uint64_t tick);
+  void publish(const Outputs& out, const Inputs& in, std::uint64_t tick, std::uint64_t watchdog_feeds = 0);
   std::uint64_t skipped_exchanges() const { return skipped_.load(std::memory_order_relaxed); }
 
  private:
