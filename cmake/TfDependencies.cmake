@@ -22,6 +22,17 @@ macro(tf_find_pkgconfig prefix module package)
   endif()
 endmacro()
 
+if(TF_CONTROLLER_ONLY)
+  # The controller's own dependencies only (the board build: Debian's arm64 packages).
+  tf_find_config(GTest "libgtest-dev libgmock-dev")
+  tf_find_config(nlohmann_json nlohmann-json3-dev)
+  tf_find_config(CLI11 libcli11-dev)
+  tf_find_config(spdlog libspdlog-dev)
+  tf_find_pkgconfig(MODBUS libmodbus libmodbus-dev)
+  tf_find_pkgconfig(GPIOD libgpiod libgpiod-dev)
+  tf_find_pkgconfig(SERIALPORT libserialport libserialport-dev)
+  return()
+endif()
 tf_find_config(Eigen3 libeigen3-dev 3.4 NO_MODULE)
 tf_find_config(embree libembree-dev 3)
 tf_find_config(OpenCV "libopencv-dev libopencv-contrib-dev"
