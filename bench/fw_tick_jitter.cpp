@@ -1,5 +1,7 @@
-// Control-tick jitter of thermoform-fw's 100 Hz loop, idle and under host load (threads
-// hammering the Modbus server with reads and writes), plus the cost of one core tick.
+// Control-tick jitter of thermoform-fw's 100 Hz loop: idle, with 8 Modbus clients polling
+// (the server's default connection limit, each reading status and writing a heartbeat every
+// 20 ms as a host console would), and with those 8 clients plus CPU load (2 threads spinning
+// on the 2-core machine), plus the cost of one core tick.
 // Prints medians/p99/max of how late each tick started. Usage: bench_fw_tick_jitter [seconds]
 #include <algorithm>
 #include <atomic>
@@ -46,7 +48,7 @@ struct Run {
   double max_work = 0.0;
 };
 
-Run run(double seconds, int hammer_threads) {
+Run run(double seconds, int hammer_threads, int burners) {
   FirmwareConfig cfg;
   cfg.host_heartbeat_timeout_s = 0;
   RestingMachine machine;
@@ -71,11 +73,17 @@ Run run(double seconds, int hammer_threads) {
         else
           modbus_read_input_registers(ctx, 0, std::min(ni, 53), buf);
         requests.fetch_add(1, std::memory_order_relaxed);
+        std::this_thread::sleep_for(std::chrono::milliseconds(20));  // a polling host, 50 Hz
       }
       modbus_close(ctx);
       modbus_free(ctx);
     });
   }
+  for (int b = 0; b < burners; ++b)
+    hammers.emplace_back([&] {
+      volatile double x = 1.0;
+      while (!stop.load(std::memory_order_relaxed)) x = x * 1.0000001 + 1e-9;
+    });
   rt.start();
   std::this_thread::sleep_for(std::chrono::duration<double>(seconds));
   rt.stop();
@@ -113,11 +121,13 @@ int main(int argc, char** argv) {
     std::printf("core tick (heating, 4 zones): median %.2f us, p99 %.2f us, max %.2f us\n", pct(dt, 0.5) * 1e6,
                 pct(dt, 0.99) * 1e6, pct(dt, 1.0) * 1e6);
   }
-  for (int threads : {0, 4}) {
-    const Run r = run(seconds, threads);
-    std::printf("100 Hz loop, %d host threads (%llu requests, %.0f/s): lateness median %.3f ms, p99 %.3f ms, max %.3f ms, "
+  const int cases[3][2] = {{0, 0}, {8, 0}, {8, 2}};
+  for (const auto& c : cases) {
+    const int threads = c[0];
+    const Run r = run(seconds, threads, c[1]);
+    std::printf("100 Hz loop, %d polling clients, %d CPU burners (%llu requests, %.0f/s): lateness median %.3f ms, p99 %.3f ms, max %.3f ms, "
                 "overruns %llu of %zu ticks, longest tick work %.3f ms\n",
-                threads, static_cast<unsigned long long>(r.host_requests), static_cast<double>(r.host_requests) / seconds,
+                threads, c[1], static_cast<unsigned long long>(r.host_requests), static_cast<double>(r.host_requests) / seconds,
                 pct(r.late, 0.5) * 1e3, pct(r.late, 0.99) * 1e3, pct(r.late, 1.0) * 1e3,
                 static_cast<unsigned long long>(r.overruns), r.late.size(), r.max_work * 1e3);
   }

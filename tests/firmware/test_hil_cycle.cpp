@@ -10,7 +10,18 @@
 
 #include <nlohmann/json.hpp>
 
+#include <arpa/inet.h>
+#include <netinet/in.h>
+#include <sys/socket.h>
+#include <unistd.h>
+
+#include <cerrno>
+
+#include <modbus/modbus.h>
+
 #include "tf/fw/controller_runtime.hpp"
+#include "tf/fw/modbus_server.hpp"
+#include "tf/hal/controller_register_map.hpp"
 #include "tf/fw/machine_io_hal.hpp"
 #include "tf/hil/plant.hpp"
 #include "tf/hil/simulated_machine.hpp"
@@ -391,4 +402,60 @@ TEST(HilCycle, SilentIoModuleAndGarbageFromTheDriveAreIoFailures) {
     EXPECT_EQ(r.out().fault_cause, FaultCause::kIoFailure) << fault_name(r.out().fault_cause);
     EXPECT_TRUE(outputs_are_safe(r.out()));
   }
+}
+
+// The host keeps its heartbeat over Modbus through a whole cycle while 50 idle sockets are
+// leaked against the controller's server (8 slots): the least recently active connection
+// goes each time, never the host; a host that reconnects after the leak gets in too.
+TEST(HilCycle, FiftyLeakedSocketsNeverCostTheHostItsHeartbeat) {
+  Recipe recipe = quick_recipe();
+  recipe.use_tank = false;  // 5 s of heat do not charge the reservoir
+  HilRig r(false, recipe);
+  FirmwareConfig cfg = r.cfg;
+  cfg.host_heartbeat_timeout_s = 5.0;
+  r.rt = std::make_unique<ControllerRuntime>(cfg, *r.mio, *r.mb, *r.clock);
+  auto server = ControllerModbusServer::start_tcp(*r.mb, cfg, "127.0.0.1", 0);
+  auto connect_host = [&] {
+    modbus_t* ctx = modbus_new_tcp("127.0.0.1", server->port());
+    modbus_set_response_timeout(ctx, 1, 0);
+    EXPECT_EQ(modbus_connect(ctx), 0) << modbus_strerror(errno);
+    return ctx;
+  };
+  modbus_t* host = connect_host();
+  const int hb = hal::find_controller_register("heartbeat")->address;
+  std::vector<int> leaked;
+  r.sim->set_sheet_clamped(true);
+  ASSERT_TRUE(r.run_until(State::kReady, 2));
+  r.mb->post_command(Command::kStart);
+  std::uint16_t beat = 0;
+  int failed_beats = 0;
+  long k = 0;
+  while (r.clock->now_s() < 600) {
+    const Outputs& o = r.step();
+    if (k % 50 == 0 && modbus_write_register(host, hb, ++beat) != 1) ++failed_beats;  // every 0.5 s
+    if (k % 20 == 0 && leaked.size() < 50) {
+      const int fd = ::socket(AF_INET, SOCK_STREAM | SOCK_CLOEXEC, 0);
+      sockaddr_in a{};
+      a.sin_family = AF_INET;
+      a.sin_port = htons(static_cast<std::uint16_t>(server->port()));
+      a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+      ASSERT_EQ(::connect(fd, reinterpret_cast<sockaddr*>(&a), sizeof a), 0);
+      leaked.push_back(fd);
+    }
+    if (leaked.size() == 50 && k % 1000 == 0) {  // the host reconnects now and then
+      modbus_close(host);
+      modbus_free(host);
+      host = connect_host();
+    }
+    ++k;
+    if (o.state == State::kDone || o.state == State::kFault) break;
+  }
+  EXPECT_EQ(r.out().state, State::kDone) << fault_name(r.out().fault_cause);
+  EXPECT_EQ(leaked.size(), 50u);
+  EXPECT_EQ(failed_beats, 0);
+  EXPECT_GE(server->stats().evicted.load(), 50u - 8u);
+  modbus_close(host);
+  modbus_free(host);
+  for (int fd : leaked) ::close(fd);
+  server->stop();
 }
