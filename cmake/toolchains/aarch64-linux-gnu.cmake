@@ -23,3 +23,6 @@ if(TF_QEMU_AARCH64)
 endif()
 set(TF_CONTROLLER_ONLY ON CACHE BOOL "the board build is the controller" FORCE)
 set(TF_BUILD_BENCH OFF CACHE BOOL "" FORCE)
+# GCC 12's aarch64 libstdc++ inlining reports a false -Wrestrict in std::string (GCC bug
+# 105329); the project's -Werror would stop the build on it.
+set(CMAKE_CXX_FLAGS_INIT "-Wno-restrict")
