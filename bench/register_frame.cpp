@@ -37,24 +37,8 @@ int main(int argc, char** argv) {
   const int repeats = argc > 1 ? std::max(1, std::atoi(argv[1])) : 15;
   const double W = 200, L = 140;
   const auto g = sim::PrintGeometry::for_sheet(W, L, 300);
-  sim::Image print;
-  print.width = g.width_px;
-  print.height = g.height_px;
-  print.rgb.assign(static_cast<size_t>(g.width_px) * g.height_px * 3, 255);
-  TagLayoutOptions to;
-  const SheetRect fa = forming_area(W, L, to);
-  for (int r = 0; r < g.height_px; ++r)
-    for (int c = 0; c < g.width_px; ++c) {
-      const Eigen::Vector2d p = g.pixel_centre_mm(c, r);
-      if (!fa.contains(p)) continue;
-      const bool k = (static_cast<int>(std::floor(p.x() / 3)) + static_cast<int>(std::floor(p.y() / 3))) & 1;
-      std::uint8_t* px = &print.rgb[(static_cast<size_t>(r) * g.width_px + c) * 3];
-      px[0] = k ? 210 : 30, px[1] = k ? 70 : 150, px[2] = k ? 40 : 90;
-    }
   TagLayout sheet;
-  sheet.tags = layout_registration_tags(W, L, to);
-  sheet.source = "registration.json";
-  draw_registration_tags(print, g, sheet.tags);
+  const sim::Image print = test::synthetic_print(W, L, 10, 300, 3, sheet);
   FrameTemplateOptions fo;
   fo.sheet_width_mm = W, fo.sheet_length_mm = L;
   const TagLayout frame = layout_frame_tags(fo);

@@ -107,7 +107,10 @@ double p95(std::vector<double> v) {
 
 }  // namespace
 
-TEST(Register, PrepareAndFrameTemplateGiveTheLayouts) {
+// The accuracy claim: 95th percentile of the offset error < 0.1 mm and of the rotation error
+// < 0.05 deg over images with random offsets, camera poses, blur, noise, light and an
+// occluded sheet tag; and how close that is to what the corners' own error allows.
+TEST(Register, NinetyFifthPercentileErrorIsUnderATenthOfAMillimetre) {
   const auto& p = prepared();
   ASSERT_EQ(p.prepare_exit, 0) << p.prepare_output;
   ASSERT_EQ(p.template_exit, 0) << p.template_output;
@@ -116,14 +119,6 @@ TEST(Register, PrepareAndFrameTemplateGiveTheLayouts) {
   for (const auto& t : p.frame.tags) EXPECT_GE(t.id, kFirstMachineTagId);
   EXPECT_TRUE(fs::exists(p.dir / "frame.pdf"));
   EXPECT_EQ(p.print.width, p.g.width_px);
-}
-
-// The accuracy claim: 95th percentile of the offset error < 0.1 mm and of the rotation error
-// < 0.05 deg over images with random offsets, camera poses, blur, noise, light and an
-// occluded sheet tag; and how close that is to what the corners' own error allows.
-TEST(Register, NinetyFifthPercentileErrorIsUnderATenthOfAMillimetre) {
-  const auto& p = prepared();
-  ASSERT_EQ(p.prepare_exit, 0) << p.prepare_output;
   const int n_images = 8;
   std::mt19937 rng(2026);
   std::uniform_real_distribution<double> u(-1, 1);

@@ -23,6 +23,7 @@
 
 #include "tf/sim/print/invert.hpp"
 #include "tf/vision/registration.hpp"
+#include "tf/vision/tag_sheets.hpp"
 
 namespace tf::vision::test {
 
@@ -251,3 +252,32 @@ inline CameraModel hd_camera(double distance_mm = 420, double field_mm = 300) {
 
 }  // namespace tf::vision::test
 
+namespace tf::vision::test {
+
+// A print made without prepare: white sheet, a coloured checker of `checker_mm` squares in the
+// forming area (clutter for the detector), the registration tags drawn as prepare draws them.
+inline sim::Image synthetic_print(double sheet_w, double sheet_l, double clamp_overlap_mm, double dpi, double checker_mm,
+                                  TagLayout& tags_out) {
+  const auto g = sim::PrintGeometry::for_sheet(sheet_w, sheet_l, dpi);
+  sim::Image print;
+  print.width = g.width_px;
+  print.height = g.height_px;
+  print.rgb.assign(static_cast<size_t>(g.width_px) * g.height_px * 3, 255);
+  TagLayoutOptions to;
+  to.clamp_overlap_mm = clamp_overlap_mm;
+  const SheetRect fa = forming_area(sheet_w, sheet_l, to);
+  for (int r = 0; r < g.height_px; ++r)
+    for (int c = 0; c < g.width_px; ++c) {
+      const Eigen::Vector2d p = g.pixel_centre_mm(c, r);
+      if (!fa.contains(p)) continue;
+      const bool k = (static_cast<int>(std::floor(p.x() / checker_mm)) + static_cast<int>(std::floor(p.y() / checker_mm))) & 1;
+      std::uint8_t* px = &print.rgb[(static_cast<size_t>(r) * g.width_px + c) * 3];
+      px[0] = k ? 200 : 40, px[1] = k ? 60 : 160, px[2] = k ? 30 : 90;
+    }
+  tags_out.tags = layout_registration_tags(sheet_w, sheet_l, to);
+  tags_out.source = "registration.json";
+  draw_registration_tags(print, g, tags_out.tags);
+  return print;
+}
+
+}  // namespace tf::vision::test

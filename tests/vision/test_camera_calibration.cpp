@@ -46,6 +46,8 @@ struct Views {
   Views() {
     dummy_print.width = dummy_print.height = 2;
     dummy_print.rgb.assign(12, 255);
+  }
+  void render_tilted() {
     // Close enough that the board fills most of the picture, aimed at different parts of it
     // so that its corners reach the image's corners (where the distortion is largest).
     const double tilts[8][5] = {{25, 0, 5, 40, 40},     {-25, 0, -5, -40, -40}, {0, 25, 90, 40, -50}, {0, -25, 85, -40, 50},
@@ -54,6 +56,9 @@ struct Views {
       tilted.push_back(view(360, tilts[i][0], tilts[i][1], tilts[i][2], {tilts[i][3], tilts[i][4], 0}, 10 + i));
       tilted_names.push_back("tilted" + std::to_string(i) + ".png");
     }
+  }
+  // Rendered only by the test that needs them (ctest runs each test in its own process).
+  void render_frontal() {
     for (int i = 0; i < 3; ++i) {
       frontal.push_back(view(500 + 30 * i, 0, 0, 0, {-15.0 + 15 * i, 10.0 - 10 * i, 0}, 30 + i));
       frontal_names.push_back("frontal" + std::to_string(i) + ".png");
@@ -65,11 +70,16 @@ Views& views() {
   static Views v;
   return v;
 }
+Views& tilted_views() {
+  Views& v = views();
+  if (v.tilted.empty()) v.render_tilted();
+  return v;
+}
 
 }  // namespace
 
-TEST(CameraCalibration, RecoversTheIntrinsicsFromTiltedViews) {
-  auto& v = views();
+TEST(CameraCalibration, RecoversTheIntrinsicsAndRefusesTooFewViewsOrAMismatchedBoard) {
+  auto& v = tilted_views();
   const auto r = calibrate_camera(v.tilted, v.tilted_names, v.board);
   ASSERT_TRUE(r.ok) << r.error;
   const CameraModel truth = true_camera();
@@ -109,19 +119,26 @@ TEST(CameraCalibration, RecoversTheIntrinsicsFromTiltedViews) {
   EXPECT_DOUBLE_EQ(back.camera_matrix(0, 0), r.camera.camera_matrix(0, 0));
   EXPECT_DOUBLE_EQ(back.distortion[4], r.camera.distortion[4]);
   EXPECT_NEAR(back.reprojection_error_px, r.rms_px, 1e-12);
-}
-
-TEST(CameraCalibration, TooFewViewsAreRefused) {
-  auto& v = views();
-  std::vector<sim::Image> four(v.tilted.begin(), v.tilted.begin() + 4);
-  std::vector<std::string> names(v.tilted_names.begin(), v.tilted_names.begin() + 4);
-  const auto r = calibrate_camera(four, names, v.board);
-  EXPECT_FALSE(r.ok);
-  EXPECT_NE(r.error.find("only 4 usable views"), std::string::npos) << r.error;
+  // The same views, refused: only four of them; a board file that does not match the board.
+  {
+    std::vector<sim::Image> four(v.tilted.begin(), v.tilted.begin() + 4);
+    std::vector<std::string> names(v.tilted_names.begin(), v.tilted_names.begin() + 4);
+    const auto r = calibrate_camera(four, names, v.board);
+    EXPECT_FALSE(r.ok);
+    EXPECT_NE(r.error.find("only 4 usable views"), std::string::npos) << r.error;
+  }
+  {
+    TagLayout wrong = v.board;
+    for (auto& t : wrong.tags) t.center_mm.x() *= 1.03;  // printed at 97 % across: a board file that does not match
+    const auto r = calibrate_camera(v.tilted, v.tilted_names, wrong);
+    EXPECT_FALSE(r.ok);
+    EXPECT_NE(r.error.find("reprojection error"), std::string::npos) << r.error;
+  }
 }
 
 TEST(CameraCalibration, BoardFromOneAngleOnlyIsRefused) {
   auto& v = views();
+  v.render_frontal();
   CalibrationOptions o;
   o.min_views = 3;
   const auto r = calibrate_camera(v.frontal, v.frontal_names, v.board, o);
@@ -129,20 +146,10 @@ TEST(CameraCalibration, BoardFromOneAngleOnlyIsRefused) {
   EXPECT_NE(r.error.find("one angle only"), std::string::npos) << r.error;
 }
 
-TEST(CameraCalibration, BoardFileThatDoesNotMatchGivesHighErrorAndIsRefused) {
-  auto& v = views();
-  TagLayout wrong = v.board;
-  for (auto& t : wrong.tags) t.center_mm.x() *= 1.03;  // printed at 97 % across: a board file that does not match
-  const auto r = calibrate_camera(v.tilted, v.tilted_names, wrong);
-  EXPECT_FALSE(r.ok);
-  EXPECT_NE(r.error.find("reprojection error"), std::string::npos) << r.error;
-}
-
 TEST(CameraCalibration, ImagesOfDifferentSizesAreRefused) {
   auto& v = views();
-  std::vector<sim::Image> ims = {v.tilted[0], v.tilted[1]};
-  ims[1].width = 640;
-  ims[1].height = 360;
-  ims[1].rgb.resize(640 * 360 * 3);
+  std::vector<sim::Image> ims(2);
+  ims[0].width = 1280, ims[0].height = 720, ims[0].rgb.assign(1280 * 720 * 3, 200);
+  ims[1].width = 640, ims[1].height = 360, ims[1].rgb.assign(640 * 360 * 3, 200);
   EXPECT_THROW(calibrate_camera(ims, {"a.png", "b.png"}, v.board), sim::Error);
 }

@@ -27,24 +27,7 @@ struct Fixture {
   FrameTemplateOptions fo;
   Fixture() {
     g = sim::PrintGeometry::for_sheet(kSheetW, kSheetL, 300);
-    print.width = g.width_px;
-    print.height = g.height_px;
-    print.rgb.assign(static_cast<size_t>(g.width_px) * g.height_px * 3, 255);
-    // A texture in the forming area: 4 mm checker with colour, so the detector has clutter.
-    TagLayoutOptions to;
-    to.clamp_overlap_mm = kOverlap;
-    const SheetRect fa = forming_area(kSheetW, kSheetL, to);
-    for (int r = 0; r < g.height_px; ++r)
-      for (int c = 0; c < g.width_px; ++c) {
-        const Eigen::Vector2d p = g.pixel_centre_mm(c, r);
-        if (!fa.contains(p)) continue;
-        const bool k = (static_cast<int>(std::floor(p.x() / 4)) + static_cast<int>(std::floor(p.y() / 4))) & 1;
-        std::uint8_t* px = &print.rgb[(static_cast<size_t>(r) * g.width_px + c) * 3];
-        px[0] = k ? 200 : 40, px[1] = k ? 60 : 160, px[2] = k ? 30 : 90;
-      }
-    sheet.tags = layout_registration_tags(kSheetW, kSheetL, to);
-    sheet.source = "registration.json";
-    draw_registration_tags(print, g, sheet.tags);
+    print = test::synthetic_print(kSheetW, kSheetL, kOverlap, 300, 4, sheet);
     fo.sheet_width_mm = kSheetW;
     fo.sheet_length_mm = kSheetL;
     fo.clamp_overlap_mm = kOverlap;

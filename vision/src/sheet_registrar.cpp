@@ -6,21 +6,13 @@
 #include <nlohmann/json.hpp>
 #include <set>
 
+#include "grey_image.hpp"
 #include "tf/sim/error.hpp"
 #include "tf/vision/registration.hpp"
 
 namespace tf::vision {
 
 namespace {
-
-std::vector<std::uint8_t> grey_of(const sim::Image& rgb) {
-  std::vector<std::uint8_t> g(static_cast<size_t>(rgb.width) * rgb.height);
-  for (size_t i = 0; i < g.size(); ++i) {
-    const std::uint8_t* p = &rgb.rgb[i * 3];
-    g[i] = static_cast<std::uint8_t>((299 * p[0] + 587 * p[1] + 114 * p[2] + 500) / 1000);
-  }
-  return g;
-}
 
 std::string mm(double v, int digits = 2) {
   char buf[32];

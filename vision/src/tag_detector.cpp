@@ -17,6 +17,7 @@
 #include <cmath>
 #include <vector>
 
+#include "grey_image.hpp"
 #include "tf/sim/error.hpp"
 #include "tf/vision/registration.hpp"
 
@@ -196,11 +197,7 @@ std::vector<DetectedTag> TagDetector::detect(const std::uint8_t* grey, int width
 std::vector<DetectedTag> TagDetector::detect(const sim::Image& rgb) const {
   if (rgb.empty() || rgb.rgb.size() < static_cast<size_t>(rgb.width) * rgb.height * 3)
     throw sim::Error("tag detection: empty image " + rgb.source_path);
-  std::vector<std::uint8_t> grey(static_cast<size_t>(rgb.width) * rgb.height);
-  for (size_t i = 0; i < grey.size(); ++i) {
-    const std::uint8_t* p = &rgb.rgb[i * 3];
-    grey[i] = static_cast<std::uint8_t>((299 * p[0] + 587 * p[1] + 114 * p[2] + 500) / 1000);
-  }
+  const auto grey = grey_of(rgb);
   return detect(grey.data(), rgb.width, rgb.height, rgb.width);
 }
 
