@@ -233,3 +233,26 @@ TEST(Register, CommandWritesOffsetJsonAndOverlayAndRefusesAnotherResolution) {
   EXPECT_EQ(run.exit_code, 1) << run.output;
   EXPECT_NE(run.output.find("is for 1280 x 720 images"), std::string::npos) << run.output;
 }
+
+TEST(Register, CameraCalibrateMakesAndPrintsABoardAndRefusesTooFewViews) {
+  const fs::path d = tf::host::test::temp_dir("calib");
+  const std::string board = (d / "board.json").string();
+  auto run = thermoform("camera-calibrate --board " + board + " --print-board " + (d / "board.pdf").string() + " --cols 5 --rows 7");
+  ASSERT_EQ(run.exit_code, 0) << run.output;
+  const TagLayout b = load_tag_layout(board);
+  EXPECT_EQ(b.tags.size(), 35u);
+  EXPECT_GT(fs::file_size(d / "board.pdf"), 1000u);
+  // One picture without the board in it: refused, saying why and what to do.
+  sim::Image blank;
+  blank.width = 640, blank.height = 480;
+  blank.rgb.assign(640 * 480 * 3, 180);
+  save_camera_image(blank, (d / "view.png").string());
+  run = thermoform("camera-calibrate " + (d / "view.png").string() + " --board " + board + " --out " + (d / "camera.json").string());
+  EXPECT_EQ(run.exit_code, 1) << run.output;
+  EXPECT_NE(run.output.find("calibration refused: only 0 usable views"), std::string::npos) << run.output;
+  EXPECT_FALSE(fs::exists(d / "camera.json"));
+  // A board file that is not there, without --print-board.
+  run = thermoform("camera-calibrate " + (d / "view.png").string() + " --board " + (d / "none.json").string() + " --out " + (d / "c.json").string());
+  EXPECT_EQ(run.exit_code, 1);
+  EXPECT_NE(run.output.find("no such board file"), std::string::npos) << run.output;
+}
