@@ -146,7 +146,7 @@ bool intersect(const Line& l1, const Line& l2, Eigen::Vector2d& p) {
 
 // Refines the four corners in place; leaves them as they were when any edge cannot be fitted.
 void refine_corners(const GreyView& im, DetectedTag& tag) {
-  const Eigen::Vector2d* c = tag.corners_px;
+  const Eigen::Vector2d* c = tag.corners_px.data();
   const double edge = 0.25 * ((c[1] - c[0]).norm() + (c[2] - c[1]).norm() + (c[3] - c[2]).norm() + (c[0] - c[3]).norm());
   const double module = edge / 8.0;  // tag36h11: the black square is 8 modules
   const double half_width = std::clamp(0.45 * module, 1.0, 4.0);

@@ -22,6 +22,7 @@
 #include <vector>
 
 #include "tf/sim/mesh/mesh.hpp"
+#include "tf/vision/apriltag_detect.hpp"
 #include "tf/vision/registration_tags.hpp"
 
 namespace tf::vision {
@@ -73,17 +74,8 @@ void save_camera_image(const sim::Image& rgb, const std::string& path);
 
 // ---------------------------------------------------------------------------------------------
 // Detection (shared by registration and camera calibration).
-struct DetectedTag {
-  int id = 0;
-  // Corners of the outer black square in image pixels (x right, y down, pixel centres at
-  // integers), refined to subpixel, in the tag's own order: the tag's (-x,-y), (+x,-y), (+x,+y),
-  // (-x,+y) corners in its coordinates with y up, i.e. bottom-left, bottom-right, top-right,
-  // top-left of the upright tag.
-  Eigen::Vector2d corners_px[4];
-  Eigen::Vector2d center_px{0, 0};
-  double decision_margin = 0;
-  int hamming = 0;
-};
+// DetectedTag (id, corners_px, center_px, decision_margin, hamming) is apriltag_detect.hpp's:
+// one type for every part of vision/ that finds tags; its corner order is the one used here.
 
 struct DetectionOptions {
   double quad_decimate = 2.0;   // AprilTag's quad search on a decimated image (speed); corners are refined at full resolution
