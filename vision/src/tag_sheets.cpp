@@ -124,7 +124,13 @@ sim::Image draw_frame_tag_labels(const TagLayout& frame, double dpi) {
 
 void write_tag_page(const sim::Image& page, double dpi, double w, double h, const std::string& png, const std::string& pdf) {
   if (!png.empty()) sim::write_png_with_dpi(page, dpi, png);
-  if (!pdf.empty()) sim::write_print_pdf(page, dpi, w, h, pdf);
+  if (!pdf.empty()) {
+    sim::PrintPdfLayout layout;  // the page is the image: no margin around it
+    layout.sheet_width_mm = w;
+    layout.sheet_length_mm = h;
+    layout.margin_mm = 0;
+    sim::write_print_pdf(page, dpi, layout, pdf);
+  }
 }
 
 }  // namespace tf::vision
