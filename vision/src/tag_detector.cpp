@@ -17,6 +17,7 @@
 #include <cmath>
 #include <vector>
 
+#include "grey_image.hpp"
 #include "tf/sim/error.hpp"
 #include "tf/vision/registration.hpp"
 
@@ -145,7 +146,7 @@ bool intersect(const Line& l1, const Line& l2, Eigen::Vector2d& p) {
 
 // Refines the four corners in place; leaves them as they were when any edge cannot be fitted.
 void refine_corners(const GreyView& im, DetectedTag& tag) {
-  const Eigen::Vector2d* c = tag.corners_px;
+  const Eigen::Vector2d* c = tag.corners_px.data();
   const double edge = 0.25 * ((c[1] - c[0]).norm() + (c[2] - c[1]).norm() + (c[3] - c[2]).norm() + (c[0] - c[3]).norm());
   const double module = edge / 8.0;  // tag36h11: the black square is 8 modules
   const double half_width = std::clamp(0.45 * module, 1.0, 4.0);
@@ -196,11 +197,7 @@ std::vector<DetectedTag> TagDetector::detect(const std::uint8_t* grey, int width
 std::vector<DetectedTag> TagDetector::detect(const sim::Image& rgb) const {
   if (rgb.empty() || rgb.rgb.size() < static_cast<size_t>(rgb.width) * rgb.height * 3)
     throw sim::Error("tag detection: empty image " + rgb.source_path);
-  std::vector<std::uint8_t> grey(static_cast<size_t>(rgb.width) * rgb.height);
-  for (size_t i = 0; i < grey.size(); ++i) {
-    const std::uint8_t* p = &rgb.rgb[i * 3];
-    grey[i] = static_cast<std::uint8_t>((299 * p[0] + 587 * p[1] + 114 * p[2] + 500) / 1000);
-  }
+  const auto grey = grey_of(rgb);
   return detect(grey.data(), rgb.width, rgb.height, rgb.width);
 }
 
