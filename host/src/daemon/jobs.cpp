@@ -38,11 +38,15 @@ PrepareOptions prepare_options(const nlohmann::json& params) {
     else if (k == "up") {
       if (!v.is_string()) throw ApiError(400, "job param \"up\" must be an axis such as \"z\" or \"-y\"");
       o.up = v.get<std::string>();
-    } else if (k == "mirror") {
-      if (!v.is_boolean()) throw ApiError(400, "job param \"mirror\" must be true or false");
-      o.print.mirror = v.get<bool>();
+    } else if (k == "process") {
+      if (!v.is_string()) throw ApiError(400, "job param \"process\" must be \"transfer-paper\" or \"direct\"");
+      try {
+        o.print.process = parse_process(v.get<std::string>(), "job param \"process\"");
+      } catch (const sim::Error& e) {
+        throw ApiError(400, e.what());
+      }
     } else {
-      throw ApiError(400, "unknown job param \"" + k + "\" (known: triangles, fit_mm, dpi, max_wall_time_s, up, mirror)");
+      throw ApiError(400, "unknown job param \"" + k + "\" (known: triangles, fit_mm, dpi, max_wall_time_s, up, process)");
     }
   }
   return o;
