@@ -22,7 +22,6 @@
 #include <vector>
 
 #include "tf/sim/mesh/mesh.hpp"
-#include "tf/vision/apriltag_detect.hpp"
 #include "tf/vision/registration_tags.hpp"
 
 namespace tf::vision {
@@ -74,8 +73,19 @@ void save_camera_image(const sim::Image& rgb, const std::string& path);
 
 // ---------------------------------------------------------------------------------------------
 // Detection (shared by registration and camera calibration).
-// DetectedTag (id, corners_px, center_px, decision_margin, hamming) is apriltag_detect.hpp's:
-// one type for every part of vision/ that finds tags; its corner order is the one used here.
+// One type for every part of vision/ that finds tags (registration, camera calibration, the
+// calibration scan's pattern).
+struct DetectedTag {
+  int id = 0;
+  // Corners of the outer black square in image pixels (x right, y down, pixel centres at
+  // integers), refined to subpixel, in the tag's own order: the tag's (-x,-y), (+x,-y), (+x,+y),
+  // (-x,+y) corners in its coordinates with y up, i.e. bottom-left, bottom-right, top-right,
+  // top-left of the upright tag.
+  std::array<Eigen::Vector2d, 4> corners_px;
+  Eigen::Vector2d center_px{0, 0};
+  double decision_margin = 0;
+  int hamming = 0;
+};
 
 struct DetectionOptions {
   double quad_decimate = 2.0;   // AprilTag's quad search on a decimated image (speed); corners are refined at full resolution
