@@ -64,7 +64,10 @@ const Prepared& prepared() {
     write_textured_box(r.dir);
     std::ofstream(r.dir / "params.json") << R"({"sheet_width_mm": 200, "sheet_length_mm": 140})";
     const std::string d = r.dir.string();
-    auto run = thermoform("prepare " + d + "/box.obj --out " + d + "/out --params " + d + "/params.json --triangles 600 --dpi 300");
+    // --process direct: print.png is then the image as it lies on the sheet, face up (the
+    // transfer-paper print is its mirror, which the press turns back).
+    auto run = thermoform("prepare " + d + "/box.obj --out " + d + "/out --params " + d +
+                          "/params.json --triangles 600 --dpi 300 --process direct");
     r.prepare_exit = run.exit_code, r.prepare_output = run.output;
     run = thermoform("frame-template --params " + d + "/params.json --z-mm 5 --out " + d + "/frame.json");
     r.template_exit = run.exit_code, r.template_output = run.output;

@@ -72,7 +72,7 @@ TEST(PrepareFormability, ReliefGivesClosedMoldsAndAnHonestFormedSheet) {
   const fs::path d = host::test::temp_dir("tf_prepare_formability");
   const std::string model = write_textured_relief(d, 150, 15, 30);
   host::PrepareOptions o = quick(model, d / "out");
-  o.triangles = 1000;
+  o.triangles = 1500;
   const host::PrepareResult r = host::run_prepare(o);
   EXPECT_EQ(r.surface_kind, "rim");
   EXPECT_TRUE(r.mold_error.empty()) << r.mold_error;

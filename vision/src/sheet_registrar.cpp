@@ -71,8 +71,9 @@ RegistrationResult SheetRegistrar::register_image(const sim::Image& rgb) const {
     r.ok = false;
     r.placement = SheetPlacement::mirrored;
     r.error = "the sheet's tags read mirror-image (" + std::to_string(n) +
-              " found in the mirrored view): the sheet lies face down, or the print was mirrored (--mirror) for a "
-              "transfer paper that does not need it; turn the sheet over or reprint";
+              " found in the mirrored view): the sheet lies face down, or the print was made for "
+              "transfer paper (--process transfer-paper, mirrored) but printed straight on the sheet; turn the "
+              "sheet over or reprint with --process direct";
   }
   return r;
 }

@@ -374,7 +374,10 @@ nlohmann::json DaemonCore::start_locked(const nlohmann::json& row, std::optional
 
 nlohmann::json DaemonCore::abort_cycle(const Principal& who) {
   auto snap = connected_snapshot();
-  if (!is_cycle_state(snap->state())) throw ApiError(409, "no cycle is running (the controller is " + controller_state_name(snap->state()) + ")");
+  // A cycle whose start was sent counts as running even before the next poll shows it: an
+  // abort right after a start must reach the controller, never be refused on a stale snapshot.
+  if (!is_cycle_state(snap->state()) && !recorder_->open_cycle())
+    throw ApiError(409, "no cycle is running (the controller is " + controller_state_name(snap->state()) + ")");
   auto r = link_->execute([](hal::ModbusClient& c, int unit) { return ControllerLink::write_named(c, unit, "command", 2); });
   if (!r) throw ApiError(503, "the abort did not reach the controller: " + r.error().message);
   store_->audit(user_of(who), "cycle.abort", {{"cycle_id", recorder_->open_cycle() ? nlohmann::json(*recorder_->open_cycle()) : nlohmann::json(nullptr)}});
