@@ -77,6 +77,9 @@ TEST(DaemonApi, FaultMidCycleShowsCauseAndLatchesUntilReset) {
   // reset does not start anything.
   EXPECT_EQ(d.post("/api/cycles", {{"recipe", kRecipe}}).first, 409);
   d.post("/api/hil/command", {{"command", "clear all"}});
+  // As an operator does: reset once the controller reads the guard closed again (a reset while
+  // the cause persists is ignored by the controller, and the fault stays latched).
+  ASSERT_TRUE(d.wait_for([](const nlohmann::json& s) { return s["switches"]["guard_closed"] == true; }, 10));
   EXPECT_EQ(d.post("/api/machine/reset", nlohmann::json::object()).first, 200);
   ASSERT_TRUE(d.wait_for([](const nlohmann::json& s) { return s["alarms"]["items"].empty() && s["controller"]["state"] != "fault"; }, 10))
       << d.status().dump();
