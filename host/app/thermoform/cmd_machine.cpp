@@ -36,8 +36,16 @@ std::string api_key(const MachineArgs& a) {
   throw std::runtime_error("no API key: give --api-key KEY, set THERMOFORM_API_KEY, or --data DIR of the daemon");
 }
 
+// The daemon's address as httplib takes it: scheme, host and port without a trailing slash
+// ("http://127.0.0.1:8080/", as the daemon prints it, would not connect).
+std::string base_url(const MachineArgs& a) {
+  std::string u = a.url;
+  while (!u.empty() && u.back() == '/') u.pop_back();
+  return u;
+}
+
 httplib::Client client(const MachineArgs& a) {
-  httplib::Client c(a.url);
+  httplib::Client c(base_url(a));
   c.set_connection_timeout(5);
   c.set_read_timeout(30);
   c.set_default_headers({{"X-Api-Key", api_key(a)}});
@@ -130,7 +138,7 @@ tf::host::CommandRegistrar reg{
           if (!a->json_out) std::cout << *action << ": done\n";
         } else if (*action == "watch") {
           const auto tok = answer(c.Get("/api/access/oneshot_token"), "watch")["token"].get<std::string>();
-          httplib::Client sc(a->url);
+          httplib::Client sc(base_url(*a));
           sc.set_read_timeout(30);
           std::string buf;
           int updates = 0;
