@@ -381,6 +381,13 @@ FormingResult simulate_forming(const Mesh& mold, const Params& params, const Sim
       const int nfree = count_free();
       report(progress, ph.name, ph.duration_s > 0 ? (t - t_start) / ph.duration_s : 1.0,
              "t = " + fmt_time(t) + ", dt = " + fmt_time(dt) + ", free vertices " + std::to_string(nfree));
+      if (options.step_observer) {
+        const FormingStep step{ph.name, t, x, sheet.state, res.F, res.flat_mm, mold_lift(t), placed.translation, nfree};
+        if (options.step_observer(step)) {
+          res.termination = "stopped by the caller's step observer at t = " + fmt_time(t) + " in the " + ph.name + " phase";
+          stopped = true;
+        }
+      }
     }
     rep.simulated_time_s = t - t_start;
     rep.wall_time_s = since(pw0);

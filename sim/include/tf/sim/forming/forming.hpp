@@ -3,7 +3,9 @@
 // the flat-to-formed correspondence the print image needs (the sheet keeps its connectivity:
 // vertex i sits at flat_mm.row(i) on the printed sheet and at formed.row(i) after forming).
 #include <Eigen/Core>
+#include <functional>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "tf/sim/mesh/mesh.hpp"
@@ -12,6 +14,28 @@
 #include "tf/sim/forming/sheet.hpp"
 
 namespace tf::sim {
+
+// The sheet after an accepted step, for a caller that watches the run (the calibration's early
+// stop, issue 15). Valid only during the call. A glued vertex stays glued where it touched the
+// mold (forming prescribes it there for the rest of the run), so its position in the MOLD file's
+// coordinates, in_mold_frame_m(v), is already its final one.
+struct FormingStep {
+  std::string_view phase;  // "relaxation", "raise", "vacuum"
+  double t_s = 0;          // simulated time since the start
+  const Eigen::VectorXd& x_m;  // 3 per vertex, simulation frame, metres
+  const std::vector<VertexState>& state;
+  const Faces& F;
+  const Eigen::Matrix<double, Eigen::Dynamic, 2>& flat_mm;  // as FormingResult::flat_mm
+  double mold_lift_m = 0;
+  Eigen::Vector3d mold_to_sim{0, 0, 0};
+  int free_vertices = 0;
+  Eigen::Vector3d in_mold_frame_m(int v) const {
+    return x_m.segment<3>(3 * v) - Eigen::Vector3d(0, 0, mold_lift_m) - mold_to_sim;
+  }
+};
+// Called after every accepted step; returning true stops the run there (completed = false,
+// termination says so).
+using StepObserver = std::function<bool(const FormingStep&)>;
 
 struct SimulationOptions {
   int target_triangles = 10000;  // sheet resolution
@@ -49,6 +73,8 @@ struct SimulationOptions {
   double compression_barrier_onset = 1.5;
   // Its stiffness k in units of the membrane's (E_f = k Y V_f b(s)).
   double compression_barrier_stiffness = 10;
+  // Watches every accepted step and may stop the run (see FormingStep); empty: none.
+  StepObserver step_observer;
 };
 
 struct PhaseReport {
