@@ -152,7 +152,8 @@ TEST(CmdCalibrate, TwoMpiRanksGiveTheSingleProcessResult) {
   const fs::path d = temp_dir("cmd_calibrate");
   const SyntheticMeasurement s = make_synthetic_measurement(d, truth(), 300, {0.3, 0.2, 0}, 0.1, 6.0);
   const std::string opts =
-      "--grid 2 --search-triangles 300 --triangles 300 --refine-evaluations 4 --local-starts 2 --final-candidates 1 --jobs 1";
+      "--grid 2 --search-triangles 300 --triangles 300 --refine-evaluations 4 --local-starts 2 --final-candidates 1 --jobs 1"
+      " --no-early-stop";  // which losing points are abandoned depends on the order results arrive in
   fs::create_directories(d / "one");
   fs::create_directories(d / "mpi");
   const CliRun a = thermoform(command(s, d / "one", opts));
@@ -183,6 +184,72 @@ TEST(CmdCalibrate, TwoMpiRanksGiveTheSingleProcessResult) {
     return v;
   };
   EXPECT_EQ(rows(d / "one" / "PARAMS_errors.csv"), rows(d / "mpi" / "PARAMS_errors.csv"));
+}
+
+// The issue's check of the fast search: on a synthetic case, the search on a coarse sheet with
+// its final stage at full resolution chooses what the plain search at full resolution throughout
+// chooses. "The same" is the same point, or one whose full-resolution error is within the
+// command's --same-tolerance-mm (0.01 mm) of the plain choice's: a difference a fifth of what the
+// measurement itself resolves (test_measure: 0.049 mm mean 3D error), fixed before this was run.
+TEST(CmdCalibrate, FastSearchChoosesWhatThePlainFullResolutionSearchChooses) {
+  const fs::path d = temp_dir("cmd_calibrate");
+  const SyntheticMeasurement s = make_synthetic_measurement(d, truth(), 1200, {0.6, -0.8, 0}, 0.1);
+  // Y and c_yield, the parameters the pyramid determines best, on a 3 x 3 grid; the rest fixed.
+  const std::string ranges = write(d / "yc.json", R"({"youngs_modulus_pa": [1.5e6, 4.5e6], "creep_per_s": [430, 430],
+                                        "yield_strain": [0.04, 0.1], "viscosity_s": [3.3e-5, 3.3e-5]})");
+  auto run = [&](const std::string& name, const std::string& tri) {
+    fs::create_directories(d / name);
+    const CliRun r = thermoform("calibrate --mold " + s.mold + " --measured " + s.measured + " --params " + s.params +
+                                " --ranges " + ranges + " --out " + (d / name / "P.json").string() +
+                                " --grid 3 --refine-evaluations 0 --jobs 2" + tri);
+    EXPECT_EQ(r.exit_code, 0) << r.output;
+    return read_json(d / name / "P_report.json");
+  };
+  const auto plain = run("plain", " --search-triangles 600 --triangles 600");
+  const auto fast = run("fast", " --search-triangles 300 --triangles 600");
+  const double plain_error = plain["chosen"]["error_mm"].get<double>();
+  const double fast_error = fast["chosen"]["error_mm"].get<double>();
+  std::printf("plain: %s\nfast:  %s, %zu points at full resolution (discrepancy margin %.4f mm over %d)\n",
+              plain["chosen"].dump().c_str(), fast["chosen"].dump().c_str(), fast["final_candidates"].size(),
+              fast["final_stage"]["discrepancy_margin_mm"].get<double>(),
+              fast["final_stage"]["discrepancy_samples"].get<int>());
+  EXPECT_EQ(fast["chosen"]["triangles"], plain["chosen"]["triangles"]);
+  if (fast["chosen"]["parameters"] != plain["chosen"]["parameters"]) {
+    EXPECT_LE(fast_error, plain_error + 0.01);
+  }
+  EXPECT_EQ(fast["final_stage"]["left_unchecked_by_final_max"].get<int>(), 0);
+  // Fewer full-resolution simulations than the plain search's 9 grid points (+ check and final).
+  EXPECT_LT(fast["final_candidates"].size(), 9u);
+}
+
+// The early stop abandons losing simulations only: with it and without it the same grid best,
+// local-search bests, final candidates and choice.
+TEST(CmdCalibrate, EarlyStopNeverChangesTheChoice) {
+  const fs::path d = temp_dir("cmd_calibrate");
+  const SyntheticMeasurement s = make_synthetic_measurement(d, truth(), 600, {0.6, -0.8, 0}, 0.1);
+  const std::string opts = "--grid 2 --search-triangles 300 --triangles 300 --refine-evaluations 4 --local-starts 2 --jobs 2";
+  fs::create_directories(d / "off");
+  fs::create_directories(d / "on");
+  const CliRun a = thermoform(command(s, d / "off", opts + " --no-early-stop"));
+  ASSERT_EQ(a.exit_code, 0) << a.output;
+  const CliRun b = thermoform(command(s, d / "on", opts));
+  ASSERT_EQ(b.exit_code, 0) << b.output;
+  const auto ra = read_json(d / "off" / "PARAMS_report.json"), rb = read_json(d / "on" / "PARAMS_report.json");
+  EXPECT_EQ(ra["simulations_stopped_early"].get<int>(), 0);
+  EXPECT_GT(rb["simulations_stopped_early"].get<int>(), 0) << "nothing abandoned: the test shows nothing";
+  // Everything but the wall times.
+  auto untimed = [](nlohmann::json j) {
+    if (j.is_array())
+      for (auto& x : j) x.erase("wall_s");
+    else
+      j.erase("wall_s");
+    return j;
+  };
+  for (const char* k : {"grid_best", "local_search_best", "chosen", "local_search_bests", "final_candidates"})
+    EXPECT_EQ(untimed(ra[k]), untimed(rb[k])) << k;
+  EXPECT_EQ(read_json(d / "off" / "PARAMS.json"), read_json(d / "on" / "PARAMS.json"));
+  std::printf("early stop: %d of %d simulations abandoned, same choice\n", rb["simulations_stopped_early"].get<int>(),
+              rb["simulations_run"].get<int>());
 }
 
 // Validation as in the paper: parameters calibrated on the pyramid predict another part, a

@@ -38,7 +38,15 @@ tf::host::CommandRegistrar reg{
       cmd.add_option("--local-starts", o->local_starts,
                      "local searches, from the best distinct grid points (default 3: the error has more than one basin)");
       cmd.add_option("--final-candidates", o->final_candidates,
-                     "best search points re-simulated at full resolution, the best of them wins (default 3)");
+                     "best search points re-simulated at full resolution first, the best of all re-simulated wins (default 3)");
+      cmd.add_option("--final-max", o->final_max,
+                     "at most this many points re-simulated at full resolution (default 12; see --same-tolerance-mm)");
+      cmd.add_option("--same-tolerance-mm", o->same_tolerance_mm,
+                     "after the --final-candidates, more search points are re-simulated at full resolution while one "
+                     "could be more than this much better there than the best found (default 0.01 mm)");
+      cmd.add_flag("!--no-early-stop", o->early_stop,
+                   "simulate every grid and local-search point to the end, even those that cannot win (default: "
+                   "abandon them once a lower bound of their error shows it)");
       cmd.add_option("--max-translation-mm", o->max_translation_mm, "bound of the registration translation (default 2 mm)");
       return [o]() {
         if (o->state_dir.empty()) o->state_dir = o->out_path + ".state";

@@ -19,6 +19,7 @@
 #include "calibration_outputs.hpp"
 #include "tf/host/terminal_progress.hpp"
 #include "tf/sim/calibration/measured_error.hpp"
+#include "tf/sim/calibration/settled_error_bound.hpp"
 #include "tf/sim/error.hpp"
 #include "tf/sim/forming/forming.hpp"
 #include "tf/sim/mesh/mesh_io.hpp"
@@ -79,7 +80,10 @@ std::string key_of(const CalibrationInputs& in, const EvaluationRequest& q) {
   return e.key();
 }
 
-Evaluation run_one(const CalibrationInputs& in, const EvaluationRequest& q, int tbb_threads, double max_translation_mm) {
+// stop_above: when set, the simulation is abandoned as soon as the lower bound of its final
+// error (SettledErrorBound) exceeds *stop_above, read as it changes.
+Evaluation run_one(const CalibrationInputs& in, const EvaluationRequest& q, int tbb_threads, double max_translation_mm,
+                   const std::atomic<double>* stop_above) {
   Evaluation e;
   e.stage = q.stage;
   e.index = q.index;
@@ -94,6 +98,23 @@ Evaluation run_one(const CalibrationInputs& in, const EvaluationRequest& q, int 
     // same result in every job and rank. (CHOLMOD now runs on one thread too, solver_threads;
     // it is not switched to here because every recorded state and test was made with this one.)
     so.use_cholmod = false;
+    sim::SettledErrorBound bound(in.measured, max_translation_mm);
+    double bound_mm = 0;
+    int last_free = -1;
+    bool in_vacuum = false;
+    if (stop_above) {
+      so.step_observer = [&](const sim::FormingStep& s) {
+        // The bound changes only when vertices settle: they glue, or the clamped ones once the
+        // mold stops rising (the vacuum phase).
+        const bool vacuum_starts = s.phase == "vacuum" && !in_vacuum;
+        if (s.free_vertices == last_free && !vacuum_starts) return false;
+        last_free = s.free_vertices;
+        in_vacuum = s.phase == "vacuum";
+        const double b = bound.lower_bound_mm(s);
+        if (b > bound_mm) bound_mm = b;
+        return bound_mm > stop_above->load();
+      };
+    }
     sim::FormingResult r;
     tbb::task_arena arena(std::max(1, tbb_threads));
     arena.execute([&] { r = sim::simulate_forming(in.mold, p, so); });
@@ -104,6 +125,18 @@ Evaluation run_one(const CalibrationInputs& in, const EvaluationRequest& q, int 
     e.completed = r.completed;
     e.termination = r.termination;
     if (q.keep_points) e.point_error_mm = me.point_error_mm;
+    if (stop_above && !r.completed && r.termination.find("step observer") != std::string::npos) {
+      // Abandoned: it cannot be among the points the stage keeps (see Runner::StopRule).
+      std::ostringstream t;
+      t.precision(4);
+      t << "stopped early: its error is at least " << bound_mm << " mm, above " << stop_above->load()
+        << " mm, which it had to beat (" << r.termination << ")";
+      e.termination = t.str();
+      // error_mm holds the lower bound: what the final stage needs of an abandoned point.
+      e.error_mm = bound_mm;
+      e.unregistered_mm = INFINITY;
+      e.point_error_mm.clear();
+    }
   } catch (const std::exception& err) {
     // A parameter set the simulation cannot run is a bad point of the search, not a failed search.
     e.error_mm = e.unregistered_mm = INFINITY;
@@ -122,6 +155,18 @@ std::string minutes(double s) {
   return b;
 }
 
+// Early stop: a simulation is abandoned once its error cannot fall below the `kth` best
+// completed error of the batch known here (0: no such rule) or below `above`. Sound for the
+// stage's use when the stage keeps only the k best (they are never abandoned: an abandoned
+// point's error exceeds the k-th best known at that moment, which is at least the final k-th
+// best), or only points below `above`. Each rank knows a subset of the results, so its
+// threshold is at least the global one: abandoning stays sound, only a little less frequent.
+struct StopRule {
+  int kth = 0;
+  double above = INFINITY;
+  bool active() const { return kth > 0 || std::isfinite(above); }
+};
+
 // The runner shared by the stages: evaluates a batch of requests, skipping those the state
 // holds, each rank its share on its own pool of jobs, rank 0 recording every result as it
 // arrives; every rank returns the whole batch's results in request order.
@@ -138,14 +183,25 @@ class Runner {
   int tbb_threads() const { return tbb_threads_; }
   int run_here = 0, reused = 0;
 
-  std::vector<Evaluation> run(const std::vector<EvaluationRequest>& reqs, const std::string& label) {
+  std::vector<Evaluation> run(const std::vector<EvaluationRequest>& reqs, const std::string& label,
+                              StopRule rule = StopRule()) {
     std::vector<Evaluation> out(reqs.size());
+    if (!o_.early_stop) rule = {};
+    std::atomic<double> threshold{rule.above};
+    std::vector<double> known;  // completed errors of this batch known here, under mu below
+    auto learn = [&](const Evaluation& e) {
+      if (!rule.active() || !e.completed || !std::isfinite(e.error_mm)) return;
+      known.insert(std::upper_bound(known.begin(), known.end(), e.error_mm), e.error_mm);
+      if (rule.kth > 0 && static_cast<int>(known.size()) >= rule.kth)
+        threshold.store(std::min(rule.above, known[rule.kth - 1]));
+    };
     // Rank 0 decides what is pending and tells the others.
     nlohmann::json pending = nlohmann::json::array();
     if (ranks_.root()) {
       for (size_t i = 0; i < reqs.size(); ++i) {
         if (auto e = state_->find(key_of(in_, reqs[i]))) {
           out[i] = *e;
+          learn(*e);
           ++reused;
         } else {
           pending.push_back(i);
@@ -166,8 +222,10 @@ class Runner {
     for (int t = 0; t < nthreads; ++t)
       pool.emplace_back([&] {
         for (size_t k; (k = next.fetch_add(1)) < mine.size();) {
-          Evaluation e = run_one(in_, reqs[mine[k]], tbb_threads_, o_.max_translation_mm);
+          Evaluation e = run_one(in_, reqs[mine[k]], tbb_threads_, o_.max_translation_mm,
+                                 rule.active() ? &threshold : nullptr);
           std::lock_guard<std::mutex> lock(mu);
+          learn(e);
           done.emplace_back(mine[k], std::move(e));
           cv.notify_one();
         }
@@ -183,7 +241,7 @@ class Runner {
       out[i] = e;
       ++received;
       state_->record(e);
-      if (!std::isfinite(best_) || e.error_mm < best_) best_ = e.error_mm;
+      if (e.completed && (!std::isfinite(best_) || e.error_mm < best_)) best_ = e.error_mm;
       const double el = std::chrono::duration<double>(Clock::now() - t0).count();
       const double left = el / received * (expected - received);
       std::ostringstream d;
@@ -211,7 +269,12 @@ class Runner {
         std::string msg;
         while (ranks_.poll_from_any(msg)) {
           const auto j = nlohmann::json::parse(msg);
-          take(j.at("i").get<size_t>(), Evaluation::from_json(j.at("e")));
+          const Evaluation e = Evaluation::from_json(j.at("e"));
+          {
+            std::lock_guard<std::mutex> lock(mu);
+            learn(e);
+          }
+          take(j.at("i").get<size_t>(), e);
         }
       }
     }
@@ -284,7 +347,12 @@ CalibrateResult calibrate(const CalibrateOptions& o, const CalibrationInputs& in
   std::vector<EvaluationRequest> grid;
   for (int i = 0; i < in.space.grid_points(); ++i)
     grid.push_back({"grid", i, in.space.grid_u(i), o.search_triangles, false});
-  const std::vector<Evaluation> g = runner.run(grid, "calibrate: grid");
+  // Without a local search (--refine-evaluations 0) only the grid's best is a start.
+  const int starts = o.refine_evaluations > 0 ? std::max(1, o.local_starts) : 1;
+  // The grid keeps its best `starts` points for the local searches and its best
+  // --final-candidates for the final stage: a point that cannot be among them may be abandoned.
+  const std::vector<Evaluation> g =
+      runner.run(grid, "calibrate: grid", {std::max(starts, std::max(1, o.final_candidates)), INFINITY});
   const size_t bi = best_index(g);
   res.grid_best = g[bi];
   if (!std::isfinite(res.grid_best.error_mm)) throw sim::Error("calibrate: every simulation of the grid failed: " + g[0].termination);
@@ -309,8 +377,6 @@ CalibrateResult calibrate(const CalibrateOptions& o, const CalibrationInputs& in
   };
   std::vector<Search> searches;
   const double h0 = in.space.grid > 1 ? 0.5 / (in.space.grid - 1) : 0.25;
-  // Without a local search (--refine-evaluations 0) only the grid's best is a start.
-  const int starts = o.refine_evaluations > 0 ? std::max(1, o.local_starts) : 1;
   for (size_t i : order) {
     if (static_cast<int>(searches.size()) >= starts) break;
     if (!g[i].completed && !searches.empty()) break;
@@ -357,7 +423,13 @@ CalibrateResult calibrate(const CalibrateOptions& o, const CalibrationInputs& in
     }
     if (std::none_of(searches.begin(), searches.end(), [](const Search& sr) { return !sr.done; })) break;
     if (!batch.empty()) {
-      const std::vector<Evaluation> t = runner.run(batch, "calibrate: local search");
+      // A trial point matters only if it improves on its search's current point, so one that
+      // cannot beat the worst of the active searches' points may be abandoned (never an
+      // improvement then, nor later, when those points are only better).
+      double worst = -INFINITY;
+      for (const Search& sr : searches)
+        if (!sr.done) worst = std::max(worst, sr.fu.completed ? sr.fu.error_mm : INFINITY);
+      const std::vector<Evaluation> t = runner.run(batch, "calibrate: local search", {0, worst});
       for (size_t i = 0; i < batch.size(); ++i) seen.emplace_back(batch[i].u, t[i]);
     }
     for (size_t k = 0; k < searches.size(); ++k) {
@@ -404,9 +476,77 @@ CalibrateResult calibrate(const CalibrateOptions& o, const CalibrationInputs& in
     if (static_cast<int>(fin.size()) >= std::max(o.final_candidates, 1)) break;
     if (g[i].completed) add_final(grid[i].u);
   }
-  const std::vector<Evaluation> f = runner.run(fin, "calibrate: final evaluation");
+  std::vector<Evaluation> f = runner.run(fin, "calibrate: final evaluation");
   res.grid_best_full = f[0];
   res.refined_best_full = u != grid[bi].u ? f[1] : f[0];
+
+  // 5. More candidates at full resolution until no search point can be more than
+  //    --same-tolerance-mm better at full resolution than the best found. The coarse sheet's
+  //    error differs from the full one's by a discretisation term D = coarse - full that varies
+  //    from point to point (on a 600-triangle sheet as much as the errors vary over the grid:
+  //    docs/PERFORMANCE.md); it is measured on every point re-simulated so far, and a search point
+  //    j is re-simulated while coarse_j - (max D + 2 sd D) < best full - tolerance. A point
+  //    abandoned by the early stop enters with the lower bound of its coarse error.
+  struct Pool {
+    std::vector<double> u;
+    double coarse = INFINITY;
+    bool exact = false;  // a completed coarse error (not a lower bound)
+  };
+  std::vector<Pool> pool;
+  auto add_pool = [&](const std::vector<double>& pu, const Evaluation& e) {
+    const bool early = e.termination.rfind("stopped early", 0) == 0;
+    if (!(e.completed || early) || !std::isfinite(e.error_mm)) return;
+    for (const Pool& q : pool)
+      if (q.u == pu) return;
+    pool.push_back({pu, e.error_mm, e.completed});
+  };
+  for (size_t i = 0; i < g.size(); ++i) add_pool(grid[i].u, g[i]);
+  for (const auto& [w, e] : seen) add_pool(w, e);
+  std::stable_sort(pool.begin(), pool.end(), [](const Pool& a, const Pool& b) { return a.coarse < b.coarse; });
+  auto coarse_of = [&](const std::vector<double>& cu) -> const Pool* {
+    for (const Pool& q : pool)
+      if (q.u == cu) return &q;
+    return nullptr;
+  };
+  const int width = std::max(1, runner.jobs() * ranks.size());
+  for (;;) {
+    std::vector<double> d;
+    double best_full = INFINITY;
+    for (size_t k = 0; k < fin.size(); ++k) {
+      if (f[k].completed) best_full = std::min(best_full, f[k].error_mm);
+      const Pool* c = coarse_of(fin[k].u);
+      if (c && c->exact && f[k].completed) d.push_back(c->coarse - f[k].error_mm);
+    }
+    double dmax = -INFINITY, mean = 0, var = 0;
+    for (double x : d) {
+      dmax = std::max(dmax, x);
+      mean += x / d.size();
+    }
+    for (double x : d) var += (x - mean) * (x - mean) / d.size();
+    const double margin = d.empty() ? INFINITY : dmax + 2 * std::sqrt(var);
+    res.discrepancy_samples = static_cast<int>(d.size());
+    res.discrepancy_margin_mm = margin;
+    std::vector<EvaluationRequest> more;
+    int left = 0;
+    for (const Pool& q : pool) {
+      if (std::any_of(fin.begin(), fin.end(), [&](const EvaluationRequest& r) { return r.u == q.u; })) continue;
+      if (!(q.coarse - margin < best_full - o.same_tolerance_mm)) break;  // sorted: none after it either
+      ++left;
+      if (static_cast<int>(more.size()) < width && static_cast<int>(fin.size() + more.size()) < o.final_max)
+        more.push_back({"final", static_cast<int>(fin.size() + more.size()), q.u, o.triangles, true});
+    }
+    res.final_left_unchecked = left - static_cast<int>(more.size());
+    if (more.empty()) break;
+    const std::vector<Evaluation> fm = runner.run(more, "calibrate: final evaluation (more candidates)");
+    fin.insert(fin.end(), more.begin(), more.end());
+    f.insert(f.end(), fm.begin(), fm.end());
+  }
+  if (ranks.root() && res.final_left_unchecked > 0)
+    std::fprintf(stderr,
+                 "calibrate: warning: %d more search points might be more than %.3g mm better at full resolution "
+                 "(the coarse sheet's error differs from the full one's by up to %.3g mm here) but --final-max %d "
+                 "stops the final stage: raise it, or search on a finer sheet (--search-triangles)\n",
+                 res.final_left_unchecked, o.same_tolerance_mm, res.discrepancy_margin_mm, o.final_max);
   const size_t fb = best_index(f);
   res.chosen = f[fb];
   res.final_candidates = f;

@@ -1,5 +1,6 @@
 #include "calibration_outputs.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -87,7 +88,13 @@ std::vector<std::string> write_calibration_outputs(const CalibrateOptions& o, co
          return a;
        }()},
       {"chosen", summary(in.space, r.chosen)}, {"best_error_mm", r.chosen.error_mm},
+      {"final_stage", {{"candidates", r.final_candidates.size()}, {"discrepancy_samples", r.discrepancy_samples},
+                       {"discrepancy_margin_mm", r.discrepancy_margin_mm}, {"tolerance_mm", o.same_tolerance_mm},
+                       {"left_unchecked_by_final_max", r.final_left_unchecked}}},
       {"simulations_run", r.simulations_run}, {"simulations_from_state", r.simulations_reused},
+      {"simulations_stopped_early", std::count_if(r.evaluations.begin(), r.evaluations.end(), [](const Evaluation& e) {
+         return e.termination.rfind("stopped early", 0) == 0;
+       })},
       {"wall_s", r.wall_s}, {"measured_points", in.measured.points.size()}};
   write_text(stem + "_report.json", rep.dump(1) + "\n");
   files.push_back(stem + "_report.json");

@@ -25,8 +25,17 @@ struct CalibrateOptions {
   int jobs = 0;                  // simulations at a time per rank; 0: the cores of this machine / ranks on it
   int refine_evaluations = 64;   // budget of each local search (0: none)
   int local_starts = 3;          // local searches, from the best distinct grid points
-  int final_candidates = 3;      // search points re-simulated at full resolution (at least the grid's and the local search's best)
+  int final_candidates = 3;      // search points re-simulated at full resolution first (at least the grid's and the local search's best)
+  // Then more, in the order of their search error, while one could be more than
+  // same_tolerance_mm better at full resolution than the best found (judged by the coarse -
+  // full differences of the points re-simulated), up to final_max in all.
+  int final_max = 12;
+  double same_tolerance_mm = 0.01;
   double max_translation_mm = 2.0;
+  // Abandon a grid or local-search simulation once the lower bound of its error
+  // (tf/sim/calibration/settled_error_bound.hpp) shows it cannot be among the points the stage
+  // keeps; never changes the result, only which losing points have an error in errors.csv.
+  bool early_stop = true;
 };
 
 // Runs one simulation and its error; the seam where a test can count or a benchmark time.
@@ -46,6 +55,9 @@ struct CalibrateResult {
   Evaluation refined_best_full;
   Evaluation chosen;               // the one written to PARAMS.json (best at full resolution)
   std::vector<Evaluation> final_candidates;  // every point re-simulated at full resolution
+  int discrepancy_samples = 0;     // points with both errors, search and full resolution
+  double discrepancy_margin_mm = 0;  // max (search - full) + 2 sd over them
+  int final_left_unchecked = 0;    // points that might still be better, left by final_max
   sim::Params params;              // PARAMS.json's content
   std::vector<Evaluation> evaluations;  // every record of the state, in order
   int simulations_run = 0;         // by this process, this run
