@@ -155,6 +155,8 @@ std::string minutes(double s) {
   return b;
 }
 
+bool stopped_early(const Evaluation& e) { return !e.completed && e.termination.rfind("stopped early", 0) == 0; }
+
 // Early stop: a simulation is abandoned once its error cannot fall below the `kth` best
 // completed error of the batch known here (0: no such rule) or below `above`. Sound for the
 // stage's use when the stage keeps only the k best (they are never abandoned: an abandoned
@@ -183,8 +185,10 @@ class Runner {
   int tbb_threads() const { return tbb_threads_; }
   int run_here = 0, reused = 0;
 
+  // redo_stopped_early: simulate again (to the end) the requests the state holds only as
+  // early-stopped records.
   std::vector<Evaluation> run(const std::vector<EvaluationRequest>& reqs, const std::string& label,
-                              StopRule rule = StopRule()) {
+                              StopRule rule = StopRule(), bool redo_stopped_early = false) {
     std::vector<Evaluation> out(reqs.size());
     if (!o_.early_stop) rule = {};
     std::atomic<double> threshold{rule.above};
@@ -199,7 +203,9 @@ class Runner {
     nlohmann::json pending = nlohmann::json::array();
     if (ranks_.root()) {
       for (size_t i = 0; i < reqs.size(); ++i) {
-        if (auto e = state_->find(key_of(in_, reqs[i]))) {
+        auto e = state_->find(key_of(in_, reqs[i]));
+        if (e && redo_stopped_early && stopped_early(*e)) e.reset();
+        if (e) {
           out[i] = *e;
           learn(*e);
           ++reused;
@@ -490,15 +496,16 @@ CalibrateResult calibrate(const CalibrateOptions& o, const CalibrationInputs& in
   struct Pool {
     std::vector<double> u;
     double coarse = INFINITY;
-    bool exact = false;  // a completed coarse error (not a lower bound)
+    bool exact = false;  // a completed coarse error (not an early stop's lower bound)
+    std::string stage;
+    int index = -1;
   };
   std::vector<Pool> pool;
   auto add_pool = [&](const std::vector<double>& pu, const Evaluation& e) {
-    const bool early = e.termination.rfind("stopped early", 0) == 0;
-    if (!(e.completed || early) || !std::isfinite(e.error_mm)) return;
+    if (!(e.completed || stopped_early(e)) || !std::isfinite(e.error_mm)) return;
     for (const Pool& q : pool)
       if (q.u == pu) return;
-    pool.push_back({pu, e.error_mm, e.completed});
+    pool.push_back({pu, e.error_mm, e.completed, e.stage, e.index});
   };
   for (size_t i = 0; i < g.size(); ++i) add_pool(grid[i].u, g[i]);
   for (const auto& [w, e] : seen) add_pool(w, e);
@@ -526,14 +533,35 @@ CalibrateResult calibrate(const CalibrateOptions& o, const CalibrationInputs& in
     const double margin = d.empty() ? INFINITY : dmax + 2 * std::sqrt(var);
     res.discrepancy_samples = static_cast<int>(d.size());
     res.discrepancy_margin_mm = margin;
-    std::vector<EvaluationRequest> more;
+    std::vector<EvaluationRequest> more, recheck;
+    std::vector<size_t> recheck_at;
     int left = 0;
-    for (const Pool& q : pool) {
+    for (size_t k = 0; k < pool.size(); ++k) {
+      const Pool& q = pool[k];
       if (std::any_of(fin.begin(), fin.end(), [&](const EvaluationRequest& r) { return r.u == q.u; })) continue;
       if (!(q.coarse - margin < best_full - o.same_tolerance_mm)) break;  // sorted: none after it either
+      // A point the early stop abandoned has only a lower bound of its coarse error: first its
+      // coarse simulation to the end (cheap), then it is judged like the others.
+      const bool full = static_cast<int>(fin.size()) >= o.final_max;
+      if (!q.exact && !full) {
+        if (static_cast<int>(recheck.size()) < width) {
+          recheck.push_back({q.stage, q.index, q.u, o.search_triangles, false});
+          recheck_at.push_back(k);
+        }
+        continue;
+      }
       ++left;
       if (static_cast<int>(more.size()) < width && static_cast<int>(fin.size() + more.size()) < o.final_max)
         more.push_back({"final", static_cast<int>(fin.size() + more.size()), q.u, o.triangles, true});
+    }
+    if (!recheck.empty()) {
+      const std::vector<Evaluation> rc = runner.run(recheck, "calibrate: search points the early stop left", {}, true);
+      for (size_t k = 0; k < rc.size(); ++k) {
+        pool[recheck_at[k]].exact = true;
+        pool[recheck_at[k]].coarse = rc[k].completed ? rc[k].error_mm : INFINITY;
+      }
+      std::stable_sort(pool.begin(), pool.end(), [](const Pool& a, const Pool& b) { return a.coarse < b.coarse; });
+      continue;
     }
     res.final_left_unchecked = left - static_cast<int>(more.size());
     if (more.empty()) break;
