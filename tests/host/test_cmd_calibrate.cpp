@@ -237,16 +237,18 @@ TEST(CmdCalibrate, EarlyStopNeverChangesTheChoice) {
   const auto ra = read_json(d / "off" / "PARAMS_report.json"), rb = read_json(d / "on" / "PARAMS_report.json");
   EXPECT_EQ(ra["simulations_stopped_early"].get<int>(), 0);
   EXPECT_GT(rb["simulations_stopped_early"].get<int>(), 0) << "nothing abandoned: the test shows nothing";
-  // Everything but the wall times.
-  auto untimed = [](nlohmann::json j) {
-    if (j.is_array())
-      for (auto& x : j) x.erase("wall_s");
-    else
-      j.erase("wall_s");
-    return j;
+  // The same points with the same errors (to round-off: a simulation run twice can differ in the
+  // last bits, with Eigen's vectorised sums depending on memory alignment).
+  auto same = [](const nlohmann::json& x, const nlohmann::json& y, const std::string& what) {
+    EXPECT_EQ(x["parameters"], y["parameters"]) << what;
+    EXPECT_EQ(x["completed"], y["completed"]) << what;
+    EXPECT_NEAR(x["error_mm"].get<double>(), y["error_mm"].get<double>(), 1e-9) << what;
   };
-  for (const char* k : {"grid_best", "local_search_best", "chosen", "local_search_bests", "final_candidates"})
-    EXPECT_EQ(untimed(ra[k]), untimed(rb[k])) << k;
+  for (const char* k : {"grid_best", "local_search_best", "chosen"}) same(ra[k], rb[k], k);
+  for (const char* k : {"local_search_bests", "final_candidates"}) {
+    ASSERT_EQ(ra[k].size(), rb[k].size()) << k;
+    for (size_t i = 0; i < ra[k].size(); ++i) same(ra[k][i], rb[k][i], k + std::to_string(i));
+  }
   EXPECT_EQ(read_json(d / "off" / "PARAMS.json"), read_json(d / "on" / "PARAMS.json"));
   std::printf("early stop: %d of %d simulations abandoned, same choice\n", rb["simulations_stopped_early"].get<int>(),
               rb["simulations_run"].get<int>());

@@ -357,7 +357,7 @@ CalibrateResult calibrate(const CalibrateOptions& o, const CalibrationInputs& in
   const int starts = o.refine_evaluations > 0 ? std::max(1, o.local_starts) : 1;
   // The grid keeps its best `starts` points for the local searches and its best
   // --final-candidates for the final stage: a point that cannot be among them may be abandoned.
-  const std::vector<Evaluation> g =
+  std::vector<Evaluation> g =
       runner.run(grid, "calibrate: grid", {std::max(starts, std::max(1, o.final_candidates)), INFINITY});
   const size_t bi = best_index(g);
   res.grid_best = g[bi];
@@ -482,15 +482,42 @@ CalibrateResult calibrate(const CalibrateOptions& o, const CalibrationInputs& in
     if (static_cast<int>(fin.size()) >= std::max(o.final_candidates, 1)) break;
     if (g[i].completed) add_final(grid[i].u);
   }
+  // Discrepancy probes: the points above are the coarse sheet's best, which favours points whose
+  // coarse error came out low, i.e. a small D; two points from a quarter and half way down the
+  // grid's ranking measure D where the coarse sheet has not chosen (step 5).
+  const size_t candidates_first = fin.size();
+  if (o.search_triangles != o.triangles && o.final_max > static_cast<int>(fin.size())) {
+    // Ranked by the coarse error, or for a point the early stop abandoned by its lower bound;
+    // such a probe is first simulated to the end at the search resolution, for its D.
+    std::vector<size_t> ranked;
+    for (size_t i = 0; i < g.size(); ++i)
+      if ((g[i].completed || stopped_early(g[i])) && std::isfinite(g[i].error_mm)) ranked.push_back(i);
+    std::stable_sort(ranked.begin(), ranked.end(), [&](size_t x, size_t y) { return g[x].error_mm < g[y].error_mm; });
+    if (ranked.size() > 2 * fin.size()) {
+      std::vector<EvaluationRequest> redo;
+      std::vector<size_t> probes;
+      for (size_t r : {ranked.size() / 4, ranked.size() / 2}) {
+        probes.push_back(ranked[r]);
+        if (!g[ranked[r]].completed) redo.push_back(grid[ranked[r]]);
+      }
+      if (!redo.empty()) {
+        const std::vector<Evaluation> rg = runner.run(redo, "calibrate: probes the early stop left", {}, true);
+        for (size_t k = 0; k < redo.size(); ++k) g[static_cast<size_t>(redo[k].index)] = rg[k];
+      }
+      for (size_t i : probes) add_final(grid[i].u);
+    }
+  }
   std::vector<Evaluation> f = runner.run(fin, "calibrate: final evaluation");
   res.grid_best_full = f[0];
   res.refined_best_full = u != grid[bi].u ? f[1] : f[0];
+  res.discrepancy_probes = static_cast<int>(fin.size() - candidates_first);
 
   // 5. More candidates at full resolution until no search point can be more than
   //    --same-tolerance-mm better at full resolution than the best found. The coarse sheet's
   //    error differs from the full one's by a discretisation term D = coarse - full that varies
   //    from point to point (on a 600-triangle sheet as much as the errors vary over the grid:
-  //    docs/PERFORMANCE.md); it is measured on every point re-simulated so far, and a search point
+  //    docs/PERFORMANCE.md); it is measured on every point re-simulated so far (the probes
+  //    included), and a search point
   //    j is re-simulated while coarse_j - (max D + 2 sd D) < best full - tolerance. A point
   //    abandoned by the early stop enters with the lower bound of its coarse error.
   struct Pool {

@@ -88,7 +88,7 @@ std::vector<std::string> write_calibration_outputs(const CalibrateOptions& o, co
          return a;
        }()},
       {"chosen", summary(in.space, r.chosen)}, {"best_error_mm", r.chosen.error_mm},
-      {"final_stage", {{"candidates", r.final_candidates.size()}, {"discrepancy_samples", r.discrepancy_samples},
+      {"final_stage", {{"candidates", r.final_candidates.size()}, {"discrepancy_probes", r.discrepancy_probes}, {"discrepancy_samples", r.discrepancy_samples},
                        {"discrepancy_margin_mm", r.discrepancy_margin_mm}, {"tolerance_mm", o.same_tolerance_mm},
                        {"left_unchecked_by_final_max", r.final_left_unchecked}}},
       {"simulations_run", r.simulations_run}, {"simulations_from_state", r.simulations_reused},

@@ -55,6 +55,7 @@ struct CalibrateResult {
   Evaluation refined_best_full;
   Evaluation chosen;               // the one written to PARAMS.json (best at full resolution)
   std::vector<Evaluation> final_candidates;  // every point re-simulated at full resolution
+  int discrepancy_probes = 0;      // grid points a quarter and half way down the ranking, re-simulated for D
   int discrepancy_samples = 0;     // points with both errors, search and full resolution
   double discrepancy_margin_mm = 0;  // max (search - full) + 2 sd over them
   int final_left_unchecked = 0;    // points that might still be better, left by final_max
