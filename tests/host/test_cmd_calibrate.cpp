@@ -152,8 +152,7 @@ TEST(CmdCalibrate, TwoMpiRanksGiveTheSingleProcessResult) {
   const fs::path d = temp_dir("cmd_calibrate");
   const SyntheticMeasurement s = make_synthetic_measurement(d, truth(), 300, {0.3, 0.2, 0}, 0.1, 6.0);
   const std::string opts =
-      "--grid 2 --search-triangles 300 --triangles 300 --refine-evaluations 4 --local-starts 2 --final-candidates 1 --jobs 1"
-      " --no-early-stop";  // which losing points are abandoned depends on the order results arrive in
+      "--grid 2 --search-triangles 300 --triangles 300 --refine-evaluations 4 --local-starts 2 --final-candidates 1 --jobs 1";
   fs::create_directories(d / "one");
   fs::create_directories(d / "mpi");
   const CliRun a = thermoform(command(s, d / "one", opts));
@@ -230,9 +229,9 @@ TEST(CmdCalibrate, EarlyStopNeverChangesTheChoice) {
   const std::string opts = "--grid 2 --search-triangles 300 --triangles 300 --refine-evaluations 4 --local-starts 2 --jobs 2";
   fs::create_directories(d / "off");
   fs::create_directories(d / "on");
-  const CliRun a = thermoform(command(s, d / "off", opts + " --no-early-stop"));
+  const CliRun a = thermoform(command(s, d / "off", opts));
   ASSERT_EQ(a.exit_code, 0) << a.output;
-  const CliRun b = thermoform(command(s, d / "on", opts));
+  const CliRun b = thermoform(command(s, d / "on", opts + " --early-stop"));
   ASSERT_EQ(b.exit_code, 0) << b.output;
   const auto ra = read_json(d / "off" / "PARAMS_report.json"), rb = read_json(d / "on" / "PARAMS_report.json");
   EXPECT_EQ(ra["simulations_stopped_early"].get<int>(), 0);

@@ -44,9 +44,10 @@ tf::host::CommandRegistrar reg{
       cmd.add_option("--same-tolerance-mm", o->same_tolerance_mm,
                      "after the --final-candidates, more search points are re-simulated at full resolution while one "
                      "could be more than this much better there than the best found (default 0.01 mm)");
-      cmd.add_flag("!--no-early-stop", o->early_stop,
-                   "simulate every grid and local-search point to the end, even those that cannot win (default: "
-                   "abandon them once a lower bound of their error shows it)");
+      cmd.add_flag("--early-stop", o->early_stop,
+                   "abandon a grid or local-search simulation once a lower bound of its error shows it cannot be "
+                   "among the points its stage keeps (saves about 6 % of CPU; off by default: the final stage then "
+                   "has to finish the abandoned points it checks)");
       cmd.add_option("--max-translation-mm", o->max_translation_mm, "bound of the registration translation (default 2 mm)");
       return [o]() {
         if (o->state_dir.empty()) o->state_dir = o->out_path + ".state";

@@ -34,8 +34,11 @@ struct CalibrateOptions {
   double max_translation_mm = 2.0;
   // Abandon a grid or local-search simulation once the lower bound of its error
   // (tf/sim/calibration/settled_error_bound.hpp) shows it cannot be among the points the stage
-  // keeps; never changes the result, only which losing points have an error in errors.csv.
-  bool early_stop = true;
+  // keeps; never changes the result, only which losing points have an error in errors.csv. Off
+  // by default: the final stage needs the coarse errors of points beyond those the grid keeps,
+  // and re-simulating the abandoned ones it checks costs back what the early stop saved
+  // (docs/PERFORMANCE.md, "Calibration", third session).
+  bool early_stop = false;
 };
 
 // Runs one simulation and its error; the seam where a test can count or a benchmark time.
