@@ -542,7 +542,9 @@ CalibrateResult calibrate(const CalibrateOptions& o, const CalibrationInputs& in
       if (q.u == cu) return &q;
     return nullptr;
   };
-  const int width = std::max(1, runner.jobs() * ranks.size());
+  // Rank 0's batch width for every rank: the batches must be the same everywhere, and ranks on
+  // machines of different sizes have different --jobs defaults.
+  const int width = std::stoi(ranks.broadcast(std::to_string(std::max(1, runner.jobs() * ranks.size()))));
   for (;;) {
     std::vector<double> d;
     double best_full = INFINITY;
