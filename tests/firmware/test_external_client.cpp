@@ -11,6 +11,7 @@
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
+#include <fstream>
 #include <map>
 #include <string>
 #include <thread>
@@ -81,13 +82,21 @@ TEST(ExternalClient, MbpollReadsStateAndRunsACycle) {
   for (const auto& r : nlohmann::json::parse(run(kFw + " --print-register-map")))
     mb.addr[r["name"].get<std::string>()] = r["address"].get<int>();
   const std::string log = (std::filesystem::temp_directory_path() / ("tf_fw_ext_" + std::to_string(::getpid()) + ".log")).string();
+  // The heartbeat window is in simulated seconds: the default 5 s is 1 s of wall time at 5x,
+  // and each beat here is a new mbpoll process (fork, exec, connect), two per loop. On a
+  // loaded machine that missed the window and the controller, rightly, latched
+  // heartbeat_lost mid-cycle. 30 simulated seconds is 6 s of wall time per beat.
+  const std::string cfg = (std::filesystem::temp_directory_path() / ("tf_fw_ext_" + std::to_string(::getpid()) + ".json")).string();
+  {
+    std::ofstream(cfg) << R"({"firmware": {"host_heartbeat_timeout_s": 30}})";
+  }
   const pid_t pid = ::fork();
   ASSERT_GE(pid, 0);
   if (pid == 0) {
     std::freopen(log.c_str(), "w", stderr);
     const std::string where = "127.0.0.1:" + std::to_string(mb.port);
-    ::execl(kSim.c_str(), kSim.c_str(), "--speed", "5", "--modbus-tcp", where.c_str(), "--duration-s", "90",
-            static_cast<char*>(nullptr));
+    ::execl(kSim.c_str(), kSim.c_str(), "--speed", "5", "--config", cfg.c_str(), "--modbus-tcp", where.c_str(),
+            "--duration-s", "90", static_cast<char*>(nullptr));
     std::_Exit(127);
   }
   // Ready (the simulated sheet is clamped at start).
@@ -137,6 +146,7 @@ TEST(ExternalClient, MbpollReadsStateAndRunsACycle) {
   ::waitpid(pid, &st, 0);
   EXPECT_TRUE(WIFEXITED(st) && WEXITSTATUS(st) == 0) << run("cat " + log);
   std::filesystem::remove(log);
+  std::filesystem::remove(cfg);
 }
 
 // The normal config path across processes: thermoform-hil serves the simulated machine's
