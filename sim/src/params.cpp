@@ -22,6 +22,10 @@ constexpr ParamSpec kParamTable[] = {
      "which strain the yield test reads: 0 = the total strain (the paper's text, default), 1 = the "
      "elastic strain (Mueller and Gross, whom the paper cites); with 1 the creep stops at the yield surface",
      true},
+    {"plastic_hardening_ratio", "1", G::kMaterial, &Params::plastic_hardening_ratio, 0.0, 100.0, false,
+     "strain-hardening modulus H of the creep as a fraction of Y: the creep relaxes the elastic strain "
+     "toward H/Y times the plastic strain, d eps^p/dt = c_creep (eps^e - (H/Y) eps^p); 0 = the paper's "
+     "law (no hardening: the thinnest wall then thins without limit as the mesh is refined)"},
     {"viscosity_s", "s", G::kMaterial, &Params::viscosity_s, 0.0, 1.0, true,
      "viscosity o of the dissipative potential (o/dt) E(x_k+1; x_k) (paper's grid: 0 to 1e-4)"},
     {"poisson_ratio", "1", G::kMaterial, &Params::poisson_ratio, 0.0, 0.499, false,

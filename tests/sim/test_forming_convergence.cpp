@@ -4,10 +4,14 @@
 // together), on the conical cavity of test_forming_cone and the pyramid of test_forming_pyramid.
 // What converges and what does not yet is stated at each test with the measured figures.
 // The quantities are band medians of h/h0 on the walls (a single crushed or torn face cannot
-// move them) and the thinnest band; the single thinnest face is printed but not required to
-// converge (it localises at the mesh's scale, docs/simulation.md). Observed orders are printed
-// and stated in docs/simulation.md.
+// move them), the thinnest band, the thinnest face and, on the pyramid, the thinnest 5 mm patch.
+// With the paper's creep law the pyramid's thinnest face has no mesh limit (it localises at the
+// contact line of the raise, docs/simulation.md "The pyramid's thinnest wall"); with strain
+// hardening it is bounded and the patch converges. Observed orders are printed and stated in
+// docs/simulation.md.
 #include <gtest/gtest.h>
+
+#include <Eigen/Geometry>
 
 #include <algorithm>
 #include <cmath>
@@ -26,6 +30,7 @@ struct WallThickness {
   std::vector<double> bands;  // h/h0 medians
   double thinnest_band = 0;
   double thinnest_face = 0;
+  double thinnest_patch = 0;  // pyramid only (pyramid_wall)
 };
 
 SimulationOptions scaled_steps(int triangles, double scale) {
@@ -54,18 +59,22 @@ WallThickness cone_wall(const SimulationOptions& o) {
 
 
 // Faces glued to the pyramid's walls (all corners glued, centroid over the base and above
-// 10 % of the height), in three height bands up to 90 %.
-WallThickness pyramid_wall(const SimulationOptions& o) {
-  const double base = 0.06, height = 0.03;
+// 10 % of the height), in three height bands up to 90 %; and the thinnest 5 mm patch of them:
+// the least area-weighted mean h/h0 over the wall faces within 5 mm of a wall face's centroid
+// (a wall thickness a gauge could read, where the single face carries the lattice's scatter).
+WallThickness pyramid_wall(const SimulationOptions& o, double hardening = 0) {
+  const double base = 0.06, height = 0.03, h0 = 1e-3;
   Params p;
   p.sheet_width_mm = 120;
   p.sheet_length_mm = 130;
   p.chamber_depth_mm = 60;
   p.relaxation_time_s = 0.2;
+  p.plastic_hardening_ratio = hardening;
   const FormingResult r = simulate_forming(make_pyramid_mold(base, height), p, o);
   EXPECT_TRUE(r.completed) << r.termination;
   const int bins = 3;
   std::vector<std::vector<double>> band(bins);
+  std::vector<int> wall;
   WallThickness t;
   t.thinnest_face = 1e9;
   for (int f = 0; f < r.F.rows(); ++f) {
@@ -73,12 +82,26 @@ WallThickness pyramid_wall(const SimulationOptions& o) {
     const Eigen::Vector3d c = test::formed_centroid(r, f);
     const double u = c.z() / height;
     if (!glued || u < 0.1 || u >= 0.9 || std::max(std::abs(c.x()), std::abs(c.y())) > base / 2) continue;
-    const double h = r.thickness_m[f] / (p.sheet_thickness_mm * 1e-3);
+    const double h = r.thickness_m[f] / h0;
     band[static_cast<int>((u - 0.1) / 0.8 * bins)].push_back(h);
     t.thinnest_face = std::min(t.thinnest_face, h);
+    wall.push_back(f);
   }
   for (auto& b : band) t.bands.push_back(test::median_of(b));
   t.thinnest_band = *std::min_element(t.bands.begin(), t.bands.end());
+  t.thinnest_patch = 1e9;
+  for (int f : wall) {
+    const Eigen::Vector3d cf = test::formed_centroid(r, f);
+    double volume = 0, area = 0;
+    for (int g : wall) {
+      if ((test::formed_centroid(r, g) - cf).norm() >= 5e-3) continue;
+      const Eigen::Vector3d a = r.formed.row(r.F(g, 0)), b = r.formed.row(r.F(g, 1)), c = r.formed.row(r.F(g, 2));
+      const double A = 0.5 * (b - a).cross(c - a).norm();
+      volume += r.thickness_m[g] / h0 * A;
+      area += A;
+    }
+    t.thinnest_patch = std::min(t.thinnest_patch, volume / area);
+  }
   return t;
 }
 
@@ -133,18 +156,117 @@ TEST(FormingConvergence, ConeThinnestWallConvergesInTheTimeStep) {
   EXPECT_LT(s.band_d2, s.band_d1);
 }
 
-TEST(FormingConvergence, PyramidWallBandsConvergeInTheMeshButNotYetTheThinnest) {
-  const char* labels[3] = {"600 triangles", "1200 triangles", "2400 triangles"};
+// The pyramid's thinnest wall, at 600 / 1200 / 2400 triangles, with the paper's creep law and
+// with strain hardening (Params::plastic_hardening_ratio). Where and why (docs/simulation.md,
+// "The pyramid's thinnest wall"): the thinnest faces lie 5-8 mm below the apex, on the face
+// centre lines and along the ridges, and thin during the RAISE, not in the concave base corner
+// (the last to touch, about 0.9 h0): a face with one corner glued near the apex and two free
+// corners that the tent pulls down along the face, hovering about 1 mm above it, creeps until its
+// free corners glue in the first vacuum step. A creeping face of the paper's law keeps no
+// stress, so the faces at the contact line take the whole pull and the lattice's spacing sets how
+// thin they get; the same on a hemisphere and with the apex and ridges rounded (4 mm), and not
+// with creep off (elastic: no trend).
+std::vector<WallThickness> pyramid_mesh_study(double hardening) {
   std::vector<WallThickness> runs;
-  for (int n : {600, 1200, 2400}) runs.push_back(pyramid_wall(scaled_steps(n, 1.0)));
-  const Study s = compare("pyramid, mesh", runs, labels, std::sqrt(2.0));
-  // Measured: thinnest band (the top one, by the apex) 0.5165 / 0.4903 / 0.4529, differences
-  // 0.026, 0.037: NOT converging at these resolutions, the top band thins as the mesh is
-  // refined, and the thinnest single face more so (0.43, 0.38, 0.25: it localises at the
-  // mesh's scale, issue 9). The lower bands do converge: largest band differences 0.126, 0.047.
-  // Required: the band differences fall, and the thinnest band moves less than 0.06.
+  for (int n : {600, 1200, 2400}) runs.push_back(pyramid_wall(scaled_steps(n, 1.0), hardening));
+  for (size_t k = 0; k < runs.size(); ++k)
+    std::printf("hardening %.1f, %d triangles: thinnest 5 mm patch h/h0 %.4f, thinnest face %.4f\n", hardening,
+                600 << k, runs[k].thinnest_patch, runs[k].thinnest_face);
+  return runs;
+}
+
+TEST(FormingConvergence, PyramidThinnestWallConvergesInTheMeshWithHardening) {
+  const char* labels[3] = {"600 triangles", "1200 triangles", "2400 triangles"};
+  const std::vector<WallThickness> runs = pyramid_mesh_study(1.0);
+  const Study s = compare("pyramid, mesh, hardening 1", runs, labels, std::sqrt(2.0));
+  const double d1 = std::abs(runs[0].thinnest_patch - runs[1].thinnest_patch);
+  const double d2 = std::abs(runs[1].thinnest_patch - runs[2].thinnest_patch);
+  std::printf("thinnest patch differences %.4f, %.4f (observed order %.1f)\n", d1, d2,
+              std::log(d1 / d2) / std::log(std::sqrt(2.0)));
+  // Measured (Dec 21): thinnest 5 mm patch 0.7230 / 0.7071 / 0.7045 (4800 and 9600 triangles:
+  // 0.7064, 0.7259), differences 0.016, 0.0026 (observed order 5.2, the second difference at the
+  // level of the lattice's scatter); thinnest face 0.637 / 0.644 / 0.585 (4800, 9600: 0.661,
+  // 0.641), which scatters by about 0.04 like an elastic sheet's (creep off: 0.720 / 0.664 /
+  // 0.676). Largest band differences 0.038, 0.026.
+  EXPECT_LT(d2, d1);
+  EXPECT_LT(d2, 0.01);
+  EXPECT_GT(runs[2].thinnest_face, 0.5);
   EXPECT_LT(s.band_d2, s.band_d1);
-  EXPECT_LT(s.d2, 0.06);
+}
+
+TEST(FormingConvergence, PyramidThinnestWallOfThePapersCreepLawHasNoMeshLimit) {
+  // The paper's law (no hardening): the thinnest wall thins with every refinement, the single
+  // face and the 5 mm patch alike. Measured: face 0.425 / 0.377 / 0.253 (and 0.191 at 4800,
+  // 0.082 at 9600 triangles), patch 0.434 / 0.425 / 0.282 (4800: 0.241). This test holds that
+  // trend, so that a change which makes it converge (or worse) shows up here.
+  const char* labels[3] = {"600 triangles", "1200 triangles", "2400 triangles"};
+  const std::vector<WallThickness> runs = pyramid_mesh_study(0.0);
+  const Study s = compare("pyramid, mesh, paper's law", runs, labels, std::sqrt(2.0));
+  EXPECT_LT(runs[1].thinnest_face, runs[0].thinnest_face);
+  EXPECT_LT(runs[2].thinnest_face, runs[1].thinnest_face - 0.05);
+  EXPECT_LT(runs[2].thinnest_patch, runs[0].thinnest_patch - 0.1);
+  // The wall's lower bands converge all the same (largest band differences 0.126, 0.047).
+  EXPECT_LT(s.band_d2, s.band_d1);
+}
+
+TEST(FormingConvergence, PyramidThinnestWallThinsInTheRaiseNearTheApexNotInTheBaseCorner) {
+  // The trace behind the analysis above (SimulationOptions::on_step), at 1200 triangles: the
+  // thinnest glued wall face lies in the upper half of the wall, its thickness at the end of the
+  // raise is within 0.03 h0 of its final one (the vacuum only glues it), it had a corner glued
+  // during the raise, and the faces at the concave base corner (centroid within 3 mm of the base
+  // edge, below 3 mm) are the last to glue and stay far thicker. Measured: face 562 at
+  // (0, -6.8, 23.7) mm, 0.3737 h0 at the end of the raise, 0.3770 at the end, a corner glued
+  // 156 ms before the vacuum; base corner at least 0.796 h0, glued last, 0.49 ms into the vacuum.
+  const double base = 0.06, height = 0.03, h0 = 1e-3;
+  Params p;
+  p.sheet_width_mm = 120;
+  p.sheet_length_mm = 130;
+  p.chamber_depth_mm = 60;
+  p.relaxation_time_s = 0.2;
+  SimulationOptions o = scaled_steps(1200, 1.0);
+  Eigen::VectorXd h_end_of_raise;
+  std::vector<double> glued_at_t;
+  double vacuum_start = -1;
+  o.on_step = [&](const FormingStep& s) {
+    if (glued_at_t.empty()) glued_at_t.assign(s.state.size(), -1);
+    for (size_t v = 0; v < s.state.size(); ++v)
+      if (s.state[v] == VertexState::kGlued && glued_at_t[v] < 0) glued_at_t[v] = s.t_s;
+    if (std::string(s.phase) == "raise") h_end_of_raise = s.thickness_m;
+    if (std::string(s.phase) == "vacuum" && vacuum_start < 0) vacuum_start = s.t_s - s.dt_s;
+  };
+  const FormingResult r = simulate_forming(make_pyramid_mold(base, height), p, o);
+  ASSERT_TRUE(r.completed) << r.termination;
+  ASSERT_EQ(h_end_of_raise.size(), r.thickness_m.size());
+  int thinnest = -1;
+  double base_corner_min = 1e9, base_corner_last_glue = 0, last_glue = 0;
+  for (int f = 0; f < r.F.rows(); ++f) {
+    if (!test::all_corners_glued(r, f)) continue;
+    const Eigen::Vector3d c = test::formed_centroid(r, f);
+    const double from_edge = std::abs(std::max(std::abs(c.x()), std::abs(c.y())) - base / 2);
+    for (int k = 0; k < 3; ++k) last_glue = std::max(last_glue, glued_at_t[r.F(f, k)]);
+    if (from_edge < 3e-3 && c.z() < 3e-3) {
+      base_corner_min = std::min(base_corner_min, r.thickness_m[f] / h0);
+      for (int k = 0; k < 3; ++k) base_corner_last_glue = std::max(base_corner_last_glue, glued_at_t[r.F(f, k)]);
+    }
+    const double u = c.z() / height;
+    if (u < 0.1 || u >= 0.9 || std::max(std::abs(c.x()), std::abs(c.y())) > base / 2) continue;
+    if (thinnest < 0 || r.thickness_m[f] < r.thickness_m[thinnest]) thinnest = f;
+  }
+  ASSERT_GE(thinnest, 0);
+  const Eigen::Vector3d c = test::formed_centroid(r, thinnest);
+  double first_corner_glued = 1e9;
+  for (int k = 0; k < 3; ++k) first_corner_glued = std::min(first_corner_glued, glued_at_t[r.F(thinnest, k)]);
+  std::printf("thinnest wall face %d at (%.1f, %.1f, %.1f) mm: %.4f h0 at the end of the raise, %.4f at the end; "
+              "a corner glued %.1f ms before the vacuum; base corner at least %.4f h0, its last corner glued %.2f ms "
+              "after the vacuum began (the last of all: %.2f ms)\n",
+              thinnest, c.x() * 1e3, c.y() * 1e3, c.z() * 1e3, h_end_of_raise[thinnest] / h0,
+              r.thickness_m[thinnest] / h0, (vacuum_start - first_corner_glued) * 1e3, base_corner_min,
+              (base_corner_last_glue - vacuum_start) * 1e3, (last_glue - vacuum_start) * 1e3);
+  EXPECT_GT(c.z() / height, 0.5);
+  EXPECT_NEAR(h_end_of_raise[thinnest], r.thickness_m[thinnest], 0.03 * h0);
+  EXPECT_LT(first_corner_glued, vacuum_start);
+  EXPECT_GT(base_corner_min, r.thickness_m[thinnest] / h0 + 0.3);
+  EXPECT_EQ(base_corner_last_glue, last_glue);
 }
 
 TEST(FormingConvergence, PyramidThinnestWallApproachesSlowlyInTheTimeStep) {

@@ -143,3 +143,14 @@ TEST(Params, YieldReadingIsAWholeNumberChoiceDefaultingToThePapersText) {
   EXPECT_EQ(schema["properties"]["yield_on_elastic_strain"]["type"], "integer");
   EXPECT_EQ(schema["properties"]["yield_strain"]["type"], "number");
 }
+
+TEST(Params, HardeningRatioDefaultsToThePapersLawAndRefusesNegatives) {
+  EXPECT_EQ(Params{}.plastic_hardening_ratio, 0.0);  // no hardening, as in the paper
+  EXPECT_EQ(params_from_json_text(R"({"plastic_hardening_ratio": 0.5})").plastic_hardening_ratio, 0.5);
+  const std::string negative = error_of(R"({"plastic_hardening_ratio": -0.1})");
+  EXPECT_NE(negative.find("plastic_hardening_ratio"), std::string::npos) << negative;
+  EXPECT_NE(negative.find("out of range"), std::string::npos) << negative;
+  const auto schema = nlohmann::json::parse(params_json_schema());
+  EXPECT_EQ(schema["properties"]["plastic_hardening_ratio"]["type"], "number");
+  EXPECT_EQ(schema["properties"]["plastic_hardening_ratio"]["default"], 0.0);
+}

@@ -222,6 +222,100 @@ TEST(Plasticity, StressAfterAStepDoesNotDependOnTheStepSize) {
   EXPECT_GT(std::abs(before(1) - before(4)), 0.3 * exact);
 }
 
+TEST(Plasticity, HardeningRelaxesTheHeldStripToItsLongTimeModulus) {
+  // plastic_hardening_ratio kappa = H / Y: d eps^p/dt = c (eps^e - kappa eps^p). Held at e, the
+  // overstress y = e - (1 + kappa) eps^p decays as e exp(-c (1 + kappa) t), so
+  //   eps^e(t) = e (kappa + exp(-c (1 + kappa) t)) / (1 + kappa)  ->  e kappa / (1 + kappa),
+  // exactly for any step size (kappa = 0 is the held strip above).
+  const double e = 0.3, c = 500, cy = 0.1;
+  for (double kappa : {0.2, 1.0})
+    for (double dt : {1e-4, 1e-3, 4e-3}) {
+      Sheet s = grid_sheet(6, 1, 0.01, 1e-3);
+      Params params = creep_params(c, cy);
+      params.plastic_hardening_ratio = kappa;
+      const Eigen::VectorXd x = stretched_x(s, e);
+      double t = 0;
+      for (int step = 0; step < static_cast<int>(std::round(0.02 / dt)); ++step) {
+        ASSERT_EQ(update_plastic_strain(s, x, params, dt).yielded_faces, s.num_faces());
+        t += dt;
+        const double expected = e * (kappa + std::exp(-c * (1 + kappa) * t)) / (1 + kappa);
+        for (int f = 0; f < s.num_faces(); ++f) {
+          const Vec3 ee = total_strain(s, x, f) - s.plastic_strain.row(f).transpose();
+          ASSERT_NEAR(ee[0], expected, 1e-12) << "kappa " << kappa << " dt " << dt << " t " << t;
+          ASSERT_NEAR(ee[1], 0.0, 1e-12);
+        }
+      }
+      EXPECT_NEAR(total_strain(s, x, 0)[0] - s.plastic_strain(0, 0), e * kappa / (1 + kappa), 1e-5);  // exp(-12) left
+    }
+}
+
+TEST(Plasticity, HardeningSteppedResultConvergesUnderADrivenStretch) {
+  // eps = r t, yield on the total strain at t0 = c_y / r: y' = r - c' y, c' = c (1 + kappa),
+  // y(t0) = c_y, so eps^p(T) = (r T - y(T)) / (1 + kappa), y(T) = r / c' + (c_y - r / c')
+  // exp(-c' (T - t0)). First order from the onset step, as without hardening.
+  const double r = 20.0, c = 500, cy = 0.05, T = 0.02, kappa = 0.5;
+  const double cp = c * (1 + kappa), t0 = cy / r;
+  const double yT = r / cp + (cy - r / cp) * std::exp(-cp * (T - t0));
+  const double exact = (r * T - yT) / (1 + kappa);
+  Params params = creep_params(c, cy);
+  params.plastic_hardening_ratio = kappa;
+  double previous_error = 0;
+  for (int n : {40, 80, 160, 320}) {
+    const double error = std::abs(driven_plastic_strain(n, T, r, params) - exact);
+    std::printf("kappa %.1f, n = %d: error %.3g\n", kappa, n, error);
+    if (previous_error > 0) {
+      EXPECT_LT(error, 0.6 * previous_error) << n;
+    }
+    previous_error = error;
+  }
+  EXPECT_LT(previous_error, 1e-5 * exact);
+  // Without hardening the same stretch leaves more plastic strain (no back stress).
+  EXPECT_GT(driven_plastic_strain(320, T, r, creep_params(c, cy)), exact + 0.1 * exact);
+}
+
+TEST(Plasticity, HardeningSolveStressIsTheStressAfterTheStep) {
+  // The effective modulus (kappa + b) / (1 + kappa) Y and reference strain that prepare_creep_step
+  // gives a creeping face put the solve's membrane force where the update leaves it, up to the
+  // finite-strain metric of the two reference shapes: the elastic strain after the step is the
+  // exact (kappa e1 + y) / (1 + kappa), y = a y_k + b (e1 - e0), for one step or four, and the
+  // force at the step's end in the solve and after update_plastic_strain (plain rest pose, full
+  // modulus) differ by a first-order amount in the step (the reference strain mixes in the flat
+  // state with weight kappa (1 - a) / (kappa + b), which vanishes as dt -> 0). Measured: 12.6 % in
+  // one step of 4 ms and 3.3 % in four (kappa = 0.5); without hardening 4.5 % and 0.9 %.
+  const double c = 500, cy = 0.1, e0 = 0.2, e1 = 0.25, tau = 4e-3, kappa = 0.5;
+  Params params = creep_params(c, cy);
+  params.plastic_hardening_ratio = kappa;
+  auto run = [&](int n, double* mismatch) {
+    Sheet s = grid_sheet(6, 1, 0.01, 1e-3);
+    for (int k = 0; k < 3; ++k) update_plastic_strain(s, stretched_x(s, e0), params, 1e-3);
+    MembraneEnergy membrane(s, params);
+    const double dt = tau / n;
+    Eigen::VectorXd x;
+    double in_step = 0;
+    for (int k = 1; k <= n; ++k) {
+      x = stretched_x(s, e0 + (e1 - e0) * k / n);
+      EXPECT_EQ(prepare_creep_step(s, params, dt), s.num_faces());
+      Eigen::VectorXd g = Eigen::VectorXd::Zero(x.size());
+      membrane.evaluate(x, &g, nullptr, false);
+      in_step = g.norm();
+      update_plastic_strain(s, x, params, dt);
+    }
+    Eigen::VectorXd g = Eigen::VectorXd::Zero(x.size());
+    membrane.evaluate(x, &g, nullptr, false);
+    *mismatch = std::abs(in_step / g.norm() - 1);
+    return (total_strain(s, x, 0) - s.plastic_strain.row(0).transpose())[0];
+  };
+  const double cp = c * (1 + kappa), a = std::exp(-cp * tau), b = (1 - a) / (cp * tau);
+  const double yk = e0 * std::exp(-cp * 3e-3);
+  const double exact = (kappa * e1 + a * yk + b * (e1 - e0)) / (1 + kappa);
+  double m1 = 0, m4 = 0;
+  EXPECT_NEAR(run(1, &m1), exact, 1e-12);
+  EXPECT_NEAR(run(4, &m4), exact, 1e-12);
+  std::printf("solve against after-step force: %.4f (one step), %.4f (four)\n", m1, m4);
+  EXPECT_LT(m1, 0.15);
+  EXPECT_LT(m4, 0.35 * m1);  // first order: 4x shorter steps, about 4x smaller
+}
+
 TEST(Plasticity, RestPoseReproducesThePlasticStrain) {
   Sheet s = grid_sheet(4, 4, 0.01, 1e-3);
   std::mt19937 rng(8);

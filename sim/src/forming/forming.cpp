@@ -378,6 +378,7 @@ FormingResult simulate_forming(const Mesh& mold, const Params& params, const Sim
       ++rep.steps;
       ctl.accepted();
       dt_carry = ctl.dt;
+      if (options.on_step) options.on_step({ph.name, t, dt, mold_lift(t), x, sheet.thickness, sheet.state});
       const int nfree = count_free();
       report(progress, ph.name, ph.duration_s > 0 ? (t - t_start) / ph.duration_s : 1.0,
              "t = " + fmt_time(t) + ", dt = " + fmt_time(dt) + ", free vertices " + std::to_string(nfree));

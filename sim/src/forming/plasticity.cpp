@@ -90,11 +90,14 @@ bool creeps_in_step(const Sheet& sheet, const Params& params, int f) {
 
 }  // namespace
 
-CreepStep creep_step(double creep_per_s, double dt) {
+CreepStep creep_step(double creep_per_s, double dt, double hardening) {
   CreepStep cs;
-  const double cdt = creep_per_s * dt;
+  cs.hardening = hardening;
+  const double rate = creep_per_s * (1 + hardening);  // the overstress y decays at c (1 + kappa)
+  const double cdt = rate * dt;
   cs.decay = std::exp(-cdt);
-  cs.modulus_factor = cdt > 1e-8 ? creep_factor(creep_per_s, dt) / cdt : 1.0 - 0.5 * cdt;
+  cs.modulus_factor = cdt > 1e-8 ? creep_factor(rate, dt) / cdt : 1.0 - 0.5 * cdt;
+  cs.solve_modulus_factor = (hardening + cs.modulus_factor) / (1 + hardening);
   return cs;
 }
 
@@ -110,10 +113,12 @@ int prepare_creep_step(Sheet& sheet, const Params& params, double dt) {
   if (!(dt > 0.0)) throw Error("plasticity: time step must be > 0 s, got " + std::to_string(dt));
   ensure_plastic_state(sheet);
   const int nf = sheet.num_faces();
-  const CreepStep cs = creep_step(params.creep_per_s, dt);
-  // The reference strain eps_k - (decay / b) eps^e_k lies between eps^p_k and eps_k
-  // (decay / b = c dt / (exp(c dt) - 1) is in (0, 1]), both of which are triangles, so it is one.
-  const double ratio = cs.decay / cs.modulus_factor;
+  const CreepStep cs = creep_step(params.creep_per_s, dt, params.plastic_hardening_ratio);
+  const double kappa = cs.hardening;
+  // The reference strain (b eps_k - a y_k) / (kappa + b), y_k = eps_k - (1 + kappa) eps^p_k, is
+  // ((b - a) eps_k + a (1 + kappa) eps^p_k) / (kappa + b): weights b - a >= 0 on eps_k, a (1 + kappa)
+  // on eps^p_k and kappa (1 - a) / (kappa + b) >= 0 on the flat sheet (strain 0), summing to 1. All
+  // three are triangles (I + 2 eps positive definite, a convex condition), so it is one.
   int creeping = 0;
   sheet.modulus_factor.setOnes(nf);
   if (sheet.rest_sq_len.rows() != nf) sheet.rest_sq_len.resize(nf, 3);
@@ -122,8 +127,9 @@ int prepare_creep_step(Sheet& sheet, const Params& params, double dt) {
     Vec3 ref = ep;
     if (creeps_in_step(sheet, params, f)) {
       const Vec3 eps_k = sheet.step_start_strain.row(f).transpose();
-      ref = eps_k - ratio * (eps_k - ep);
-      sheet.modulus_factor[f] = cs.modulus_factor;
+      const Vec3 y_k = eps_k - (1 + kappa) * ep;
+      ref = (cs.modulus_factor * eps_k - cs.decay * y_k) / (kappa + cs.modulus_factor);
+      sheet.modulus_factor[f] = cs.solve_modulus_factor;
       ++creeping;
     }
     sheet.rest_sq_len.row(f) = rest_for_strain(sheet, f, ref).transpose();
@@ -136,7 +142,8 @@ PlasticityReport update_plastic_strain(Sheet& sheet, const Eigen::VectorXd& x, c
   if (!(dt > 0.0)) throw Error("plasticity: time step must be > 0 s, got " + std::to_string(dt));
   check_positions(sheet, x, "plasticity");
   ensure_plastic_state(sheet);
-  const CreepStep cs = creep_step(params.creep_per_s, dt);
+  const CreepStep cs = creep_step(params.creep_per_s, dt, params.plastic_hardening_ratio);
+  const double kappa = cs.hardening;
   const bool elastic_reading = params.yield_on_elastic_strain != 0;
   const double cy = params.yield_strain;
   PlasticityReport report;
@@ -151,13 +158,16 @@ PlasticityReport update_plastic_strain(Sheet& sheet, const Eigen::VectorXd& x, c
     if (creeps_in_step(sheet, params, f)) {
       // Creeping since the step's start: the Maxwell law integrated exactly along a strain that
       // changes at a constant rate over the step, as prepare_creep_step's effective modulus does.
+      // With hardening the overstress y = eps - (1 + kappa) eps^p follows the same law at the rate
+      // c (1 + kappa), and eps^e = (kappa eps + y) / (1 + kappa).
       const Vec3 eps_k = sheet.step_start_strain.row(f).transpose();
-      ee_new = cs.decay * (eps_k - ep) + cs.modulus_factor * (eps - eps_k);
+      const Vec3 y_new = cs.decay * (eps_k - (1 + kappa) * ep) + cs.modulus_factor * (eps - eps_k);
+      ee_new = (kappa * eps + y_new) / (1 + kappa);
       flow = !elastic_reading || strain_frobenius_norm(ee) > cy;  // elastic reading: unloaded below yield
     } else if (cs.decay < 1.0 && yield_measure(params, eps, ee) > cy) {
       // Yields during this step: the strain held at its end value (creep from the next step on
       // inside the solve).
-      ee_new = cs.decay * ee;
+      ee_new = (kappa * eps + cs.decay * (eps - (1 + kappa) * ep)) / (1 + kappa);
       flow = true;
     }
     if (!flow) {

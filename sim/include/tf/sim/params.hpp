@@ -16,6 +16,8 @@ struct Params {
   double yield_strain = 0.1;           // c_yield, compared with the Frobenius norm of the strain
   double yield_on_elastic_strain = 0;  // 0: yield tested on the total strain (the paper's text),
                                        // 1: on the elastic strain (Mueller and Gross)
+  double plastic_hardening_ratio = 0;  // kappa = H / Y of d eps^p/dt = c (eps^e - kappa eps^p);
+                                       // 0 in the paper (no hardening)
   double viscosity_s = 2.5e-5;         // o in E_visc = (o / dt) E(x_{k+1}; x_k)
   double poisson_ratio = 0.35;
   double density_kg_per_m3 = 1330.0;

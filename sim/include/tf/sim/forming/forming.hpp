@@ -3,6 +3,7 @@
 // the flat-to-formed correspondence the print image needs (the sheet keeps its connectivity:
 // vertex i sits at flat_mm.row(i) on the printed sheet and at formed.row(i) after forming).
 #include <Eigen/Core>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -12,6 +13,19 @@
 #include "tf/sim/forming/sheet.hpp"
 
 namespace tf::sim {
+
+// The state after an accepted step, for a caller that traces a run (SimulationOptions::on_step):
+// positions in the simulation frame (metres; the mold sits raised by mold_lift_m), per-face
+// thickness and per-vertex state as the next step will see them.
+struct FormingStep {
+  const char* phase;  // "relaxation", "raise", "vacuum"
+  double t_s;
+  double dt_s;
+  double mold_lift_m;
+  const Eigen::VectorXd& x;
+  const Eigen::VectorXd& thickness_m;
+  const std::vector<VertexState>& state;
+};
 
 struct SimulationOptions {
   int target_triangles = 10000;  // sheet resolution
@@ -49,6 +63,8 @@ struct SimulationOptions {
   double compression_barrier_onset = 1.5;
   // Its stiffness k in units of the membrane's (E_f = k Y V_f b(s)).
   double compression_barrier_stiffness = 10;
+  // Called after every accepted step (empty: not at all); a trace, not a control.
+  std::function<void(const FormingStep&)> on_step;
 };
 
 struct PhaseReport {

@@ -23,6 +23,16 @@
 // relaxes with the strain held at its end value, eps^p += (1 - a) eps^e, and creeps inside the
 // solve from the next step on. Both equal the paper's dt c_creep update for small steps and
 // never overshoot, so no cap on dt is needed.
+//
+// Hardening (Params::plastic_hardening_ratio kappa = H / Y, 0 in the paper): the creep relaxes
+// the elastic strain toward kappa eps^p instead of 0, d eps^p/dt = c_creep (eps^e - kappa eps^p),
+// a linear kinematic hardening of modulus H (the long-time stress of a creeping face is
+// H Y / (H + Y) times its strain instead of 0). In the overstress y = eps - (1 + kappa) eps^p
+// it is the law above at the rate c (1 + kappa): y_k+1 = a y_k + b (eps_k+1 - eps_k), and
+// eps^e = (kappa eps + y) / (1 + kappa), so the step's stress is that of a membrane of modulus
+// (kappa + b) / (1 + kappa) Y about the strain (b eps_k - a y_k) / (kappa + b). Without it a
+// creeping face keeps no stress, the first faces to yield take the further stretch, and the
+// thinnest wall has no mesh limit (docs/simulation.md, "The pyramid's thinnest wall").
 // Rest pose: s^p = T^-1 eps^p, rest_sq_len = l^2(X_flat) + s^p, which must be a triangle.
 #include <Eigen/Core>
 
@@ -34,12 +44,16 @@ namespace tf::sim {
 // 1 - exp(-c dt), computed without cancellation for small c dt.
 double creep_factor(double creep_per_s, double dt);
 
-// a = exp(-c dt) and b = (1 - a) / (c dt) of the creep law integrated over a step (see above).
+// a = exp(-c' dt) and b = (1 - a) / (c' dt) of the creep law integrated over a step (see above),
+// c' = c (1 + kappa) with the hardening ratio kappa; the solve's modulus factor (kappa + b) / (1 + kappa)
+// (= b without hardening).
 struct CreepStep {
-  double decay = 1;           // a
-  double modulus_factor = 1;  // b
+  double decay = 1;                 // a
+  double modulus_factor = 1;        // b
+  double hardening = 0;             // kappa
+  double solve_modulus_factor = 1;  // (kappa + b) / (1 + kappa), Sheet::modulus_factor of a creeping face
 };
-CreepStep creep_step(double creep_per_s, double dt);
+CreepStep creep_step(double creep_per_s, double dt, double hardening = 0);
 
 // Before each solve of a step of length dt: for every face that creeps in it, the effective
 // rest shape and Sheet::modulus_factor (both undone by update_plastic_strain / rebuild_rest_pose).
