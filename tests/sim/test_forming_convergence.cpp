@@ -186,7 +186,7 @@ TEST(FormingConvergence, PyramidThinnestWallConvergesInTheMeshWithHardening) {
   // Measured (Dec 21): thinnest 5 mm patch 0.7230 / 0.7071 / 0.7045 (4800 and 9600 triangles:
   // 0.7064, 0.7259), differences 0.016, 0.0026 (observed order 5.2, the second difference at the
   // level of the lattice's scatter); thinnest face 0.637 / 0.644 / 0.585 (4800, 9600: 0.661,
-  // 0.641), which scatters by about 0.04 like an elastic sheet's (creep off: 0.720 / 0.664 /
+  // 0.641), which scatters by about 0.04 like an elastic sheet's (creep off: 0.720 / 0.684 /
   // 0.676). Largest band differences 0.038, 0.026.
   EXPECT_LT(d2, d1);
   EXPECT_LT(d2, 0.01);
