@@ -23,8 +23,13 @@ class LinearSprings : public EnergyTerm {
     double k;
     Eigen::Vector3d rest;
   };
-  explicit LinearSprings(std::vector<Pair> pairs) : pairs_(std::move(pairs)) {}
+  // elements_depend_on_x: the term says that which springs write triplets may change from one
+  // evaluation to the next (set_pairs between steps stands for that), as the compression barrier does.
+  explicit LinearSprings(std::vector<Pair> pairs, bool elements_depend_on_x = false)
+      : pairs_(std::move(pairs)), depends_on_x_(elements_depend_on_x) {}
   std::string_view name() const override { return "linear springs"; }
+  bool hessian_elements_depend_on_x() const override { return depends_on_x_; }
+  void set_pairs(std::vector<Pair> pairs) { pairs_ = std::move(pairs); }
   double evaluate(const Eigen::VectorXd& x, Eigen::VectorXd* grad, Triplets* hess, bool) const override {
     double e = 0;
     for (const Pair& p : pairs_) {
@@ -64,12 +69,14 @@ class LinearSprings : public EnergyTerm {
 
  private:
   std::vector<Pair> pairs_;
+  bool depends_on_x_;
 };
 
 // The backward Euler step's end positions by a dense solve: minimise
 // 1/2 (x - xhat)^T M (x - xhat) / dt^2 + E(x) over the free coordinates, the fixed ones at x_presc.
-Eigen::VectorXd dense_step(const LinearSprings& s, const Eigen::VectorXd& mass, const Eigen::VectorXd& xhat,
-                           const Eigen::VectorXd& x_presc, const std::vector<bool>& fixed, double dt) {
+Eigen::VectorXd dense_step(const std::vector<const LinearSprings*>& terms, const Eigen::VectorXd& mass,
+                           const Eigen::VectorXd& xhat, const Eigen::VectorXd& x_presc, const std::vector<bool>& fixed,
+                           double dt) {
   const int n3 = static_cast<int>(xhat.size());
   std::vector<int> free;
   for (int i = 0; i < n3; ++i)
@@ -78,8 +85,12 @@ Eigen::VectorXd dense_step(const LinearSprings& s, const Eigen::VectorXd& mass, 
   for (int i = 0; i < n3; ++i)
     if (fixed[i / 3]) x[i] = x_presc[i];
   // Quadratic: P(x + dx) = P(x) + g.dx + 1/2 dx^T A dx on the free part, A = M/dt^2 + K.
-  const Eigen::MatrixXd K = s.dense(n3 / 3);
-  const Eigen::VectorXd gE = s.gradient(x);
+  Eigen::MatrixXd K = Eigen::MatrixXd::Zero(n3, n3);
+  Eigen::VectorXd gE = Eigen::VectorXd::Zero(n3);
+  for (const LinearSprings* s : terms) {
+    K += s->dense(n3 / 3);
+    gE += s->gradient(x);
+  }
   const int m = static_cast<int>(free.size());
   Eigen::MatrixXd A(m, m);
   Eigen::VectorXd g(m);
@@ -122,7 +133,7 @@ TEST(IntegratorAssembly, EachStepLandsOnTheDenseMinimiserAsTheFreeSetChanges) {
     Eigen::VectorXd x1;
     const StepResult r = solver.step(x, v, x_presc, fixed, dt, {&springs}, &x1);
     ASSERT_TRUE(r.converged) << "step " << s << ": " << r.failure;
-    const Eigen::VectorXd ref = dense_step(springs, mass, x + dt * v, x_presc, fixed, dt);
+    const Eigen::VectorXd ref = dense_step({&springs}, mass, x + dt * v, x_presc, fixed, dt);
     EXPECT_LT((x1 - ref).cwiseAbs().maxCoeff(), 1e-12) << "step " << s;
     // One Newton step reaches the minimiser; the second only confirms it.
     EXPECT_LE(r.newton_iterations, 2) << "step " << s;
@@ -130,6 +141,48 @@ TEST(IntegratorAssembly, EachStepLandsOnTheDenseMinimiserAsTheFreeSetChanges) {
     x = x1;
   }
   EXPECT_GE(solver.timings().symbolic_analyses, 2);  // the second free set made a new pattern
+}
+
+// A term whose springs change between steps while their number stays (so the triplet counts
+// and the first triplets are the same): the solver must see the change from the term's flag
+// (hessian_elements_depend_on_x) and make new gather lists; stale ones would sum the old
+// springs' entries, and the step would miss the dense minimiser or need more iterations.
+TEST(IntegratorAssembly, ATermWhoseElementsDependOnXGetsNewGatherListsWhenTheyChange) {
+  const int n = 10;
+  std::vector<LinearSprings::Pair> ring;
+  for (int v = 0; v < n; ++v) ring.push_back({v, (v + 1) % n, 40.0 + 3.0 * v, Eigen::Vector3d(0.01, 0.002 * v, 0.0)});
+  const LinearSprings springs(ring);
+  using P = LinearSprings::Pair;
+  const P first{1, 2, 500.0, Eigen::Vector3d(0.0, 0.0, 0.003)};  // in every set: the same first triplets
+  const std::vector<std::vector<P>> sets{
+      {first, {2, 7, 900.0, Eigen::Vector3d(0.02, 0.0, 0.0)}},
+      {first, {4, 9, 700.0, Eigen::Vector3d(0.0, -0.02, 0.0)}},  // the same count, other entries
+      {first, {3, 8, 1100.0, Eigen::Vector3d(0.01, 0.01, 0.0)}},
+      {first, {3, 8, 1100.0, Eigen::Vector3d(0.01, 0.01, 0.0)}}};  // unchanged: the lists stay
+  LinearSprings switched(sets[0], true);
+  Eigen::VectorXd mass(3 * n);
+  for (int i = 0; i < 3 * n; ++i) mass[i] = 0.02 + 0.001 * (i / 3);
+  NewtonSettings ns;
+  ns.solver = LinearSolverKind::kCholmod;
+  ns.tolerance_m = 1e-12;
+  ns.reuse_factorization = false;  // every step a fresh Hessian, so every step uses the gather lists
+  BackwardEulerSolver solver(mass, ns);
+  Eigen::VectorXd x(3 * n), v = Eigen::VectorXd::Zero(3 * n);
+  for (int i = 0; i < n; ++i) x.segment<3>(3 * i) << std::cos(0.6 * i), std::sin(0.6 * i), 0.05 * i;
+  std::vector<bool> fixed(n, false);
+  fixed[0] = true;
+  const double dt = 0.01;
+  for (size_t s = 0; s < sets.size(); ++s) {
+    switched.set_pairs(sets[s]);
+    Eigen::VectorXd x1;
+    const StepResult r = solver.step(x, v, x, fixed, dt, {&springs, &switched}, &x1);
+    ASSERT_TRUE(r.converged) << "step " << s << ": " << r.failure;
+    const Eigen::VectorXd ref = dense_step({&springs, &switched}, mass, x + dt * v, x, fixed, dt);
+    EXPECT_LT((x1 - ref).cwiseAbs().maxCoeff(), 1e-12) << "step " << s;
+    EXPECT_LE(r.newton_iterations, 2) << "step " << s;
+    v = (x1 - x) / dt;
+    x = x1;
+  }
 }
 
 }  // namespace

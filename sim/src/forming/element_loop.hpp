@@ -10,6 +10,7 @@
 
 #include <Eigen/Core>
 #include <array>
+#include <type_traits>
 #include <vector>
 
 #include "tf/sim/forming/energy.hpp"
@@ -21,27 +22,36 @@ namespace tf::sim::detail {
 // fixed (size: vertices, or null): skip every element whose vertices are all fixed
 // (EnergyTerm::set_fixed_vertices): the triplets then cover only the elements with a free
 // vertex, in element order, and the energy omits the skipped elements' constant part.
-template <int N, class Vertices, class Kernel>
+// inactive(e) (optional): true when element e's energy, gradient and Hessian are exactly zero
+// at this x (the compression barrier's faces below its onset); such elements are skipped too,
+// so their zero Hessian blocks are not written: which elements have triplets then depends on x
+// (the term says so: EnergyTerm::hessian_elements_depend_on_x).
+struct NoInactiveElements {
+  bool operator()(int) const { return false; }
+};
+template <int N, class Vertices, class Kernel, class Inactive = NoInactiveElements>
 double assemble_elements(int count, const Vertices& vertices, const Kernel& kernel, Eigen::VectorXd* grad,
-                         Triplets* hess, const std::vector<bool>* fixed = nullptr) {
+                         Triplets* hess, const std::vector<bool>* fixed = nullptr, const Inactive& inactive = {}) {
   using Vec = Eigen::Matrix<double, N, 1>;
   using Mat = Eigen::Matrix<double, N, N>;
   constexpr int kV = N / 3;
-  // The elements to evaluate: all, or those with a free vertex.
+  constexpr bool kMayBeInactive = !std::is_same_v<Inactive, NoInactiveElements>;
+  // The elements to evaluate: all, or those with a free vertex (and active).
   std::vector<int> subset;
-  if (fixed) {
+  const bool use_subset = fixed || kMayBeInactive;
+  if (use_subset) {
     subset.reserve(static_cast<size_t>(count));
     for (int e = 0; e < count; ++e) {
-      const std::array<int, kV> v = vertices(e);
-      for (int a = 0; a < kV; ++a)
-        if (!(*fixed)[v[a]]) {
-          subset.push_back(e);
-          break;
-        }
+      bool any_free = !fixed;
+      if (fixed) {
+        const std::array<int, kV> v = vertices(e);
+        for (int a = 0; a < kV && !any_free; ++a) any_free = !(*fixed)[v[a]];
+      }
+      if (any_free && !inactive(e)) subset.push_back(e);
     }
   }
-  const int n = fixed ? static_cast<int>(subset.size()) : count;
-  auto element = [&](int i) { return fixed ? subset[i] : i; };
+  const int n = use_subset ? static_cast<int>(subset.size()) : count;
+  auto element = [&](int i) { return use_subset ? subset[i] : i; };
   std::vector<double> energy(static_cast<size_t>(n));
   std::vector<Vec, Eigen::aligned_allocator<Vec>> g(grad ? static_cast<size_t>(n) : 0);
   const size_t offset = hess ? hess->size() : 0;

@@ -114,9 +114,10 @@ struct BackwardEulerSolver::Factorizer {
 
 // The reduced Hessian's lower triangle, assembled from the terms' triplets. The terms append
 // their triplets in a fixed order that depends only on which terms there are, the sheet's
-// connectivity and which elements have a free vertex; so while the structural key (each
-// term's name and triplet count, the free numbering, and every 64th triplet's indices as a
-// check) is unchanged, each nonzero of the compressed matrix is the sum of a known list of
+// connectivity and which elements have a free vertex (for a term whose elements depend on x, the
+// compression barrier, on x too); so while the structural key (each term's name and triplet
+// count, the free numbering, every 64th triplet's indices as a check, and every index of the
+// terms whose elements depend on x) is unchanged, each nonzero of the compressed matrix is the sum of a known list of
 // triplets. Assembly is then a parallel gather over the nonzeros (no sort, no hash over all
 // indices, no shared writes; each nonzero sums its triplets in their order, the same result on
 // any number of threads). The triplet buffer is kept across steps: a fresh Hessian writes
@@ -127,6 +128,7 @@ struct BackwardEulerSolver::Assembly {
   std::vector<std::pair<std::string_view, size_t>> key_terms;  // structural key: term, triplets
   std::vector<int> red;                // free numbering the lists were made for
   std::vector<std::pair<int, int>> sample;  // every 64th triplet's (row, col)
+  std::vector<std::pair<int, int>> varying;  // every (row, col) of the terms whose elements depend on x
   std::vector<int> start;              // per nonzero: its triplets are list[start[j] .. start[j + 1])
   std::vector<int> list;
   std::vector<int> diag_slot;          // per reduced coordinate
@@ -137,10 +139,14 @@ struct BackwardEulerSolver::Assembly {
 
   static constexpr size_t kSampleStride = 64;
   bool same_structure(const std::vector<std::pair<std::string_view, size_t>>& terms, const std::vector<int>& r,
-                      int m) const {
+                      int m, const std::vector<std::pair<size_t, size_t>>& varying_ranges) const {
     if (!valid || terms != key_terms || r != red || H.rows() != m) return false;
     for (size_t k = 0, i = 0; k < trip.size(); k += kSampleStride, ++i)
       if (sample[i].first != trip[k].row() || sample[i].second != trip[k].col()) return false;
+    size_t i = 0;  // the counts are equal (key_terms), so the ranges have the stored lengths
+    for (const auto& [begin, end] : varying_ranges)
+      for (size_t k = begin; k < end; ++k, ++i)
+        if (varying[i].first != trip[k].row() || varying[i].second != trip[k].col()) return false;
     return true;
   }
 };
@@ -155,12 +161,13 @@ int find_slot(const SpMat& H, int row, int col) {
 }  // namespace
 
 void BackwardEulerSolver::assemble_reduced(const std::vector<std::pair<std::string_view, size_t>>& term_counts,
+                                           const std::vector<std::pair<size_t, size_t>>& varying_ranges,
                                            const std::vector<int>& red, int m, double inv_dt2) {
   Assembly& A = *assembly_;
   const Triplets& trip = A.trip;
   SpMat& H = A.H;
   CpuLap cpu;
-  if (!A.same_structure(term_counts, red, m)) {
+  if (!A.same_structure(term_counts, red, m, varying_ranges)) {
     // The pattern and the gather lists straight from the triplets, without a triplet matrix:
     // the lower-triangle triplets of free coordinates are bucketed by column in triplet order
     // (a counting sort), then each column, in parallel, sorts its bucket by (row, triplet) and
@@ -231,6 +238,9 @@ void BackwardEulerSolver::assemble_reduced(const std::vector<std::pair<std::stri
     for (int i = 0; i < m; ++i) A.diag_slot[i] = find_slot(H, i, i);
     A.sample.clear();
     for (size_t k = 0; k < trip.size(); k += Assembly::kSampleStride) A.sample.emplace_back(trip[k].row(), trip[k].col());
+    A.varying.clear();
+    for (const auto& [begin, end] : varying_ranges)
+      for (size_t k = begin; k < end; ++k) A.varying.emplace_back(trip[k].row(), trip[k].col());
     A.key_terms = term_counts;
     A.red = red;
     A.valid = true;
@@ -330,6 +340,7 @@ StepResult BackwardEulerSolver::step(const Eigen::VectorXd& x_k, const Eigen::Ve
   Triplets& trip = assembly_->trip;
   SpMat& H = assembly_->H;
   std::vector<std::pair<std::string_view, size_t>> term_counts(terms.size());
+  std::vector<std::pair<size_t, size_t>> varying_ranges;  // triplet ranges of terms whose elements depend on x
   bool force_fresh = false;
   double last_stale_move = std::numeric_limits<double>::infinity();
   for (int it = 0; it < settings_.max_iterations; ++it) {
@@ -371,15 +382,17 @@ StepResult BackwardEulerSolver::step(const Eigen::VectorXd& x_k, const Eigen::Ve
     ++timings_.fresh_hessians;
     g.setZero();
     trip.clear();
+    varying_ranges.clear();
     for (size_t k = 0; k < terms.size(); ++k) {
       const size_t before = trip.size();
       terms[k]->evaluate(x, &g, &trip, true);
       term_counts[k] = {terms[k]->name(), trip.size() - before};
+      if (terms[k]->hessian_elements_depend_on_x()) varying_ranges.emplace_back(before, trip.size());
     }
     for (Eigen::Index i = 0; i < n; ++i)
       if (red[i] >= 0) gr[red[i]] = g[i] + mass_[i] * (x[i] - x_hat[i]) * inv_dt2;
     cpu.lap(&timings_.cpu_hessian_s);
-    assemble_reduced(term_counts, red, m, inv_dt2);
+    assemble_reduced(term_counts, varying_ranges, red, m, inv_dt2);
     timings_.assembly_s += seconds_since(t0);
 
     // Newton direction; shift the diagonal when the factorisation fails or the direction

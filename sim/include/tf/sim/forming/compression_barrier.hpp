@@ -16,6 +16,8 @@
 // onset_thickening x h0, C2 at the onset, growing without bound as the face collapses
 // (b(s) -> infinity as s -> 0), convex in s (the log barrier of Li et al., IPC, 2020). The
 // Hessian's A-curvature part is indefinite; each face's block is projected to PSD on request.
+// Faces thinner than the onset contribute nothing and are left out of the evaluation (their
+// Hessian blocks, all zero, are not written).
 #include <Eigen/Core>
 #include <vector>
 
@@ -32,6 +34,9 @@ class CompressionBarrier final : public EnergyTerm {
   std::string_view name() const override { return "compression barrier"; }
   double evaluate(const Eigen::VectorXd& x, Eigen::VectorXd* grad, Triplets* hess,
                   bool project_psd) const override;
+  // Only faces past the onset write Hessian blocks (the others' are zero): which faces those
+  // are depends on x.
+  bool hessian_elements_depend_on_x() const override { return true; }
   // Whether face f is thicker than the onset at x (its area below A_onset): the barrier acts.
   bool squeezed(int f, const Eigen::VectorXd& x) const;
 

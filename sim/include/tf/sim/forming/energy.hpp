@@ -29,6 +29,13 @@ class EnergyTerm {
   // only, so a solve over the free coordinates is the same, at the cost of the elements that
   // can still move (the vacuum phase ends with a few dozen free vertices of thousands). The
   // value returned then omits those constants. The solver sets it for one step and clears it.
+  // False when the triplets evaluate() writes (their number and indices, in order) depend only
+  // on the sheet's connectivity and the fixed vertices, true when they depend on x too (a term
+  // that leaves out the elements whose Hessian block is zero there, the compression barrier).
+  // The solver reuses its matrix pattern and gather lists while the triplets' structure stays
+  // the same; for such a term it compares every triplet's indices, not a sample.
+  virtual bool hessian_elements_depend_on_x() const { return false; }
+
   void set_fixed_vertices(const std::vector<bool>* fixed) const { fixed_ = fixed; }
   const std::vector<bool>* fixed_vertices() const { return fixed_; }
 

@@ -104,7 +104,10 @@ class BackwardEulerSolver {
   double potential_and_terms_gradient(const Eigen::VectorXd& x, const Eigen::VectorXd& x_hat, double dt,
                                       const std::vector<const EnergyTerm*>& terms, const std::vector<bool>& fixed,
                                       Eigen::VectorXd* g) const;
+  // varying_ranges: the triplet ranges [begin, end) of the terms whose elements depend on x
+  // (EnergyTerm::hessian_elements_depend_on_x), compared index by index.
   void assemble_reduced(const std::vector<std::pair<std::string_view, size_t>>& term_counts,
+                        const std::vector<std::pair<size_t, size_t>>& varying_ranges,
                         const std::vector<int>& red, int m, double inv_dt2);
   Eigen::VectorXd mass_;
   Eigen::VectorXd reduced_mass_;
