@@ -88,6 +88,14 @@ struct BackwardEulerSolver::Factorizer {
         // and CHOLMOD reports it as an error on stderr at any print level above 0; every
         // failure still reaches the solver through info() and is handled or reported there.
         cholmod.cholmod().print = 0;
+        // Fill-reducing ordering: METIS's nested dissection, AMD as well, the one with less
+        // fill kept (CHOLMOD's choice). CHOLMOD's default tries METIS only after AMD filled in
+        // badly, which on the sheet's 2D mesh it never does: on the 10K pyramid AMD left
+        // 2.89 M nonzeros in L and 0.98 GFlop per factorisation, METIS 2.52 M and 0.68 GFlop
+        // (docs/PERFORMANCE.md, issue 9 third session); AMD stays when CHOLMOD has no METIS.
+        cholmod.cholmod().nmethods = 2;
+        cholmod.cholmod().method[0].ordering = CHOLMOD_METIS;
+        cholmod.cholmod().method[1].ordering = CHOLMOD_AMD;
         cholmod.analyzePattern(A);
       }
       outer.assign(A.outerIndexPtr(), A.outerIndexPtr() + A.outerSize() + 1);
