@@ -197,6 +197,46 @@ TEST(BendingEnergy, ProjectedHingeHessianIsPsd) {
   EXPECT_EQ(R2, R);
 }
 
+// The stretch along the hinge's edge, v_i = ((x_i - x0).e) e, is a null direction of the hinge
+// block (psd_projection.hpp, project_psd_hinge): the angle's gradient is orthogonal to it and
+// its Hessian maps it to zero, at folded, random and near-flat hinges; a direction that is not
+// (the stretch across the edge) is not, so the check can fail. The projection in v's
+// complement equals the plain one.
+TEST(BendingEnergy, StretchAlongTheEdgeIsANullDirectionAndTheHingeProjectionMatchesThePlainOne) {
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<double> u(-1, 1);
+  int projected = 0;
+  for (int t = 0; t < 40; ++t) {
+    V3 x[4];
+    folded_hinge(t < 10 ? 0.3 * t - 1.2 : (t < 20 ? 1e-7 * (t - 15) : 0.5 * u(rng)), x);
+    if (t >= 20)
+      for (V3& p : x) p += 0.2 * V3(u(rng), u(rng), u(rng));
+    Vec12 g;
+    Mat12 Ht;
+    dihedral_angle(x[0], x[1], x[2], x[3], &g, &Ht);
+    const V3 e = (x[1] - x[0]).normalized();
+    const V3 n = (x[1] - x[0]).cross(x[2] - x[0]).normalized(), across = n.cross(e);
+    Vec12 v, w;
+    for (int i = 0; i < 4; ++i) {
+      v.segment<3>(3 * i) = (x[i] - x[0]).dot(e) * e;
+      w.segment<3>(3 * i) = (x[i] - x[0]).dot(across) * across;
+    }
+    EXPECT_LT(std::abs(g.dot(v)), 1e-13 * g.norm() * v.norm()) << t;
+    EXPECT_LT((Ht * v).norm(), 1e-12 * Ht.norm() * v.norm()) << t;
+    EXPECT_GT((Ht * w).norm() + std::abs(g.dot(w)), 1e-3 * (Ht.norm() + g.norm()) * w.norm()) << t;
+    // The combined block with a rest angle off by 0.05 rad: indefinite, projected both ways.
+    Mat12 H;
+    bending_hinge_energy(x[0], x[1], x[2], x[3], dihedral_angle(x[0], x[1], x[2], x[3]) - 0.05, 0.7, nullptr, &H);
+    Mat12 P = H, Q = H;
+    const bool a = project_psd<12>(P);
+    const bool b = project_psd_hinge(Q, x[0], x[1], x[2], x[3]);
+    EXPECT_EQ(a, b) << t;
+    EXPECT_LT((Q - P).norm(), 1e-10 * P.norm()) << t;
+    projected += a;
+  }
+  EXPECT_GT(projected, 30);  // most of these blocks were indefinite
+}
+
 // The Gauss-Newton hinge block 2k g g^T (HingePsd::kGaussNewton, an option for project_psd)
 // against central differences of the exact gradient: equal where the hinge is at its rest
 // angle (the simulation's rest angles follow the current ones), off by exactly 2k delta H_theta

@@ -81,7 +81,9 @@ double evaluate_bending_hinges(const std::vector<Hinge>& hinges, std::span<const
       } else {
         *H = (2.0 * K) * dtheta * dtheta.transpose() + (2.0 * a) * *H;
         // With a = 0 the block is 2K g g^T, PSD already; otherwise clamp.
-        if (project && a != 0.0) project_psd_translation_invariant<12>(*H);
+        if (project && a != 0.0)
+          project_psd_hinge(*H, x.segment<3>(3 * h.v0), x.segment<3>(3 * h.v1), x.segment<3>(3 * h.v2),
+                            x.segment<3>(3 * h.v3));
       }
     }
     return energy;
