@@ -81,8 +81,9 @@ bool project_psd_translation_invariant(Eigen::Matrix<double, N, N>& H) {
 // (e the edge's unit vector). It maps both faces' planes onto themselves, so theta stays
 // constant along it, and it moves only the edge vertices' projections along their line, on
 // which the gradient does not depend: H_theta v = 0 and g.v = 0 (tests/sim/test_energy_bending:
-// |H v| at round-off). The eigenproblem is solved in the 8-dimensional complement of both, at
-// about 0.7 of the cost of the 9-dimensional one; the same matrix to round-off.
+// |H v| at round-off). The eigenproblem is solved in the 8-dimensional complement of both: the
+// same matrix to round-off, 3.2 us per hinge against 3.7 us for the 9-dimensional problem with
+// symmetric_eigen and 4.5 us with Eigen's solver (one thread, docs/PERFORMANCE.md).
 inline bool project_psd_hinge(Eigen::Matrix<double, 12, 12>& H, const Eigen::Vector3d& x0,
                               const Eigen::Vector3d& x1, const Eigen::Vector3d& x2, const Eigen::Vector3d& x3) {
   const Eigen::Matrix<double, 12, 9>& P = detail::translation_complement<12>();
