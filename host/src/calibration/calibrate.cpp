@@ -14,6 +14,7 @@
 #include <memory>
 #include <mutex>
 #include <sstream>
+#include <string_view>
 #include <thread>
 
 #include "calibration_outputs.hpp"
@@ -106,10 +107,11 @@ Evaluation run_one(const CalibrationInputs& in, const EvaluationRequest& q, int 
       so.step_observer = [&](const sim::FormingStep& s) {
         // The bound changes only when vertices settle: they glue, or the clamped ones once the
         // mold stops rising (the vacuum phase).
-        const bool vacuum_starts = s.phase == "vacuum" && !in_vacuum;
+        const bool vacuum = std::string_view(s.phase) == "vacuum";
+        const bool vacuum_starts = vacuum && !in_vacuum;
         if (s.free_vertices == last_free && !vacuum_starts) return false;
         last_free = s.free_vertices;
-        in_vacuum = s.phase == "vacuum";
+        in_vacuum = vacuum;
         const double b = bound.lower_bound_mm(s);
         if (b > bound_mm) bound_mm = b;
         return bound_mm > stop_above->load();

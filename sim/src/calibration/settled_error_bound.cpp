@@ -2,8 +2,10 @@
 
 #include <algorithm>
 #include <cmath>
+#include <string_view>
 
 #include "tf/sim/calibration/measured_error.hpp"
+#include "tf/sim/error.hpp"
 
 namespace tf::sim {
 
@@ -11,9 +13,10 @@ SettledErrorBound::SettledErrorBound(const MeasuredSheet& measured, double max_t
     : measured_(measured), max_translation_mm_(max_translation_mm) {}
 
 void SettledErrorBound::locate(const FormingStep& step) {
+  if (!step.F || !step.flat_mm) throw Error("settled error bound: the step carries no sheet mesh");
   // The same locator and the same rule as measured_error (located, confidence > 0), so the
   // points and their weights are the ones the final error counts.
-  const FlatSheetLocator loc(step.flat_mm, step.F);
+  const FlatSheetLocator loc(*step.flat_mm, *step.F);
   located_.assign(measured_.points.size(), {});
   total_weight_ = 0;
   for (size_t i = 0; i < measured_.points.size(); ++i) {
@@ -29,7 +32,7 @@ double SettledErrorBound::lower_bound_mm(const FormingStep& step) {
   if (located_.empty()) locate(step);
   // A clamped vertex never moves in the simulation frame, but the result is given in the mold's
   // frame, which moves up until the raise ends; from the vacuum phase on it is final too.
-  const bool mold_still = step.phase == "vacuum";
+  const bool mold_still = std::string_view(step.phase) == "vacuum";
   std::vector<Eigen::Vector3d> s, q;
   std::vector<double> w;
   for (size_t i = 0; i < located_.size(); ++i) {
@@ -37,12 +40,12 @@ double SettledErrorBound::lower_bound_mm(const FormingStep& step) {
     if (l.face < 0) continue;
     bool settled = true;
     for (int k = 0; k < 3 && settled; ++k) {
-      const VertexState v = step.state[step.F(l.face, k)];
+      const VertexState v = step.state[(*step.F)(l.face, k)];
       settled = v == VertexState::kGlued || (v == VertexState::kClamped && mold_still);
     }
     if (!settled) continue;
     Eigen::Vector3d x = Eigen::Vector3d::Zero();
-    for (int k = 0; k < 3; ++k) x += l.bary[k] * step.in_mold_frame_m(step.F(l.face, k));
+    for (int k = 0; k < 3; ++k) x += l.bary[k] * step.in_mold_frame_m((*step.F)(l.face, k));
     s.push_back(x * 1e3);
     q.push_back(measured_.points[i].position_mm);
     w.push_back(measured_.points[i].confidence);

@@ -5,7 +5,6 @@
 #include <Eigen/Core>
 #include <functional>
 #include <string>
-#include <string_view>
 #include <vector>
 
 #include "tf/sim/mesh/mesh.hpp"
@@ -15,22 +14,26 @@
 
 namespace tf::sim {
 
-// The sheet after an accepted step, for a caller that watches the run (the calibration's early
-// stop, issue 15). Valid only during the call. A glued vertex stays glued where it touched the
-// mold (forming prescribes it there for the rest of the run), so its position in the MOLD file's
-// coordinates, in_mold_frame_m(v), is already its final one.
+// The state after an accepted step, for a caller that traces a run (SimulationOptions::on_step)
+// or watches it (step_observer, the calibration's early stop, issue 15): positions in the
+// simulation frame (metres; the mold sits raised by mold_lift_m), per-face thickness and
+// per-vertex state as the next step will see them. Valid only during the call. A glued vertex
+// stays glued where it touched the mold (forming prescribes it there for the rest of the run),
+// so its position in the MOLD file's coordinates, in_mold_frame_m(v), is already its final one.
 struct FormingStep {
-  std::string_view phase;  // "relaxation", "raise", "vacuum"
-  double t_s = 0;          // simulated time since the start
-  const Eigen::VectorXd& x_m;  // 3 per vertex, simulation frame, metres
+  const char* phase;  // "relaxation", "raise", "vacuum"
+  double t_s;
+  double dt_s;
+  double mold_lift_m;
+  const Eigen::VectorXd& x;
+  const Eigen::VectorXd& thickness_m;
   const std::vector<VertexState>& state;
-  const Faces& F;
-  const Eigen::Matrix<double, Eigen::Dynamic, 2>& flat_mm;  // as FormingResult::flat_mm
-  double mold_lift_m = 0;
-  Eigen::Vector3d mold_to_sim{0, 0, 0};
+  const Faces* F = nullptr;                                          // the sheet's triangles
+  const Eigen::Matrix<double, Eigen::Dynamic, 2>* flat_mm = nullptr;  // as FormingResult::flat_mm
+  Eigen::Vector3d mold_to_sim{0, 0, 0};                              // as FormingResult::mold_to_sim
   int free_vertices = 0;
   Eigen::Vector3d in_mold_frame_m(int v) const {
-    return x_m.segment<3>(3 * v) - Eigen::Vector3d(0, 0, mold_lift_m) - mold_to_sim;
+    return x.segment<3>(3 * v) - Eigen::Vector3d(0, 0, mold_lift_m) - mold_to_sim;
   }
 };
 // Called after every accepted step; returning true stops the run there (completed = false,
@@ -73,6 +76,8 @@ struct SimulationOptions {
   double compression_barrier_onset = 1.5;
   // Its stiffness k in units of the membrane's (E_f = k Y V_f b(s)).
   double compression_barrier_stiffness = 10;
+  // Called after every accepted step (empty: not at all); a trace, not a control.
+  std::function<void(const FormingStep&)> on_step;
   // Watches every accepted step and may stop the run (see FormingStep); empty: none.
   StepObserver step_observer;
 };
