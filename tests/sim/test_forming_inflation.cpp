@@ -2,20 +2,21 @@
 // membrane energy and the vacuum term only: the pole height H against Hencky's solution of the
 // clamped circular membrane (Foeppl's equations, small strain, moderate rotation),
 //   H = K(nu) a (p a / (Y h0))^(1/3),
-// K computed here by shooting on the axisymmetric equations: 0.6534 at nu = 0.3 (the 0.662
-// quoted by Timoshenko and Woinowsky-Krieger for nu = 0.3 is 1.3 % higher; not resolved here),
-// 0.6403 at the paper's nu = 0.35. The lattice's clamped ring is moved onto the circle r = a, so the clamped boundary
-// is the circle and not a jagged polygon around it (which made the disc about 1 mm wider).
+// K computed by shooting on the axisymmetric equations (hencky_membrane.hpp): 0.6534 at
+// nu = 0.3 (the 0.662 quoted by Timoshenko and Woinowsky-Krieger for nu = 0.3 is 1.3 % higher;
+// not resolved here), 0.6403 at the paper's nu = 0.35. The lattice's clamped ring is moved onto the circle r = a
+// (clamped_disc.hpp).
 #include <gtest/gtest.h>
 
 #include <Eigen/Geometry>
 #include <cmath>
 #include <cstdio>
 
+#include "clamped_disc.hpp"
+#include "hencky_membrane.hpp"
 #include "tf/sim/forming/external_energy.hpp"
 #include "tf/sim/forming/integrator.hpp"
 #include "tf/sim/forming/membrane_energy.hpp"
-#include "tf/sim/forming/green_strain.hpp"
 #include "tf/sim/forming/sheet_mesh.hpp"
 
 namespace tf::sim {
@@ -57,82 +58,25 @@ double static_sag(Sheet s, const std::vector<bool>& fixed, double pressure_pa, c
   return H;
 }
 
-// Hencky's coefficient K(nu): with N_r = (Y h p^2 a^2)^(1/3) n(s), s = r / a, radial equilibrium,
-// N_r w' = p r / 2 and compatibility give n'' + 3 n' / s = -1 / (8 n^2), n'(0) = 0 and
-// u(a) = 0, i.e. n'(1) = (nu - 1) n(1); the pole height is H / a = (1/2) int_0^1 s / n ds
-// (p a / (Y h))^(1/3). Shooting on n(0) with RK4 and bisection.
-double hencky_coefficient(double nu, int N = 4000) {
-  auto shoot = [N](double n0, double* integral) {
-    double s = 1e-4;
-    Eigen::Vector3d y(n0 - s * s / (64 * n0 * n0), -s / (32 * n0 * n0), s * s / (2 * n0));  // n, n', int s/n
-    const double h = (1 - s) / N;
-    auto f = [](double s, const Eigen::Vector3d& y) {
-      return Eigen::Vector3d(y[1], -3 * y[1] / s - 1 / (8 * y[0] * y[0]), s / y[0]);
-    };
-    for (int i = 0; i < N; ++i, s += h) {
-      const Eigen::Vector3d k1 = f(s, y), k2 = f(s + h / 2, y + h / 2 * k1), k3 = f(s + h / 2, y + h / 2 * k2),
-                            k4 = f(s + h, y + h * k3);
-      y += h / 6 * (k1 + 2 * k2 + 2 * k3 + k4);
-    }
-    if (integral) *integral = y[2];
-    return y;
-  };
-  double lo = 0.2, hi = 2.0;
-  auto g = [&](double n0) {
-    const Eigen::Vector3d y = shoot(n0, nullptr);
-    return y[1] - (nu - 1) * y[0];
-  };
-  const bool g_lo = g(lo) > 0;
-  for (int it = 0; it < 60; ++it) {
-    const double m = 0.5 * (lo + hi);
-    ((g(m) > 0) == g_lo ? lo : hi) = m;
-  }
-  double integral = 0;
-  shoot(0.5 * (lo + hi), &integral);
-  return 0.5 * integral;
-}
-
-// Static pole deflection of a disc of radius a in a square lattice, clamped at r >= a; the
-// clamped vertices next to the free disc are moved radially onto r = a (rest shape and volume
-// of their faces recomputed).
+// Static pole deflection of a disc of radius a clamped on the circle r = a (clamped_disc.hpp).
 double pole_height(double pressure_pa, double a, int triangles, const Params& p) {
-  Params q = p;
-  q.sheet_width_mm = q.sheet_length_mm = 2 * a * 1e3 + 10;
-  q.clamp_overlap_mm = 0;
-  Sheet s = make_sheet(q, triangles);
-  std::vector<bool> fixed(s.num_vertices());
-  for (int v = 0; v < s.num_vertices(); ++v) fixed[v] = s.X_flat.row(v).head<2>().norm() >= a - 1e-12;
-  std::vector<bool> ring(s.num_vertices(), false);
-  for (int f = 0; f < s.num_faces(); ++f) {
-    bool any_free = false;
-    for (int k = 0; k < 3; ++k) any_free |= !fixed[s.F(f, k)];
-    for (int k = 0; k < 3; ++k) ring[s.F(f, k)] = ring[s.F(f, k)] || (any_free && fixed[s.F(f, k)]);
-  }
-  for (int v = 0; v < s.num_vertices(); ++v)
-    if (ring[v]) s.X_flat.row(v).head<2>() *= a / s.X_flat.row(v).head<2>().norm();
-  const double h0 = q.sheet_thickness_mm * 1e-3;
-  for (int f = 0; f < s.num_faces(); ++f) {
-    const Eigen::Vector3d x0 = s.X_flat.row(s.F(f, 0)), x1 = s.X_flat.row(s.F(f, 1)), x2 = s.X_flat.row(s.F(f, 2));
-    s.rest_sq_len.row(f) = squared_edge_lengths(x0, x1, x2).transpose();
-    s.volume[f] = h0 * 0.5 * (x1 - x0).cross(x2 - x0).norm();
-    s.thickness[f] = h0;
-  }
-  return static_sag(s, fixed, pressure_pa, q);
+  const test::ClampedDisc d = test::make_clamped_disc(a, triangles, p);
+  return static_sag(d.sheet, d.fixed, pressure_pa, p);
 }
 
 TEST(FormingInflation, HenckyCoefficientIsConvergedAndFallsWithNu) {
   // The shooting's own checks: converged in the step count (the value moves less than 1e-6
   // from 4000 to 16000 steps), the value computed for nu = 0.3, K falling as nu rises.
-  EXPECT_NEAR(hencky_coefficient(0.3, 4000), hencky_coefficient(0.3, 16000), 1e-6);
-  EXPECT_NEAR(hencky_coefficient(0.3), 0.6534, 1e-4);
-  EXPECT_GT(hencky_coefficient(0.25), hencky_coefficient(0.3));
-  EXPECT_GT(hencky_coefficient(0.3), hencky_coefficient(0.35));
+  EXPECT_NEAR(test::hencky_coefficient(0.3, 4000), test::hencky_coefficient(0.3, 16000), 1e-6);
+  EXPECT_NEAR(test::hencky_coefficient(0.3), 0.6534, 1e-4);
+  EXPECT_GT(test::hencky_coefficient(0.25), test::hencky_coefficient(0.3));
+  EXPECT_GT(test::hencky_coefficient(0.3), test::hencky_coefficient(0.35));
 }
 
 TEST(FormingInflation, PoleHeightMatchesHenckysSolution) {
   const Params p;  // paper's Y, nu = 0.35, 1 mm sheet
   const double a = 0.05, Y = p.youngs_modulus_pa, h0 = p.sheet_thickness_mm * 1e-3;
-  const double K = hencky_coefficient(p.poisson_ratio);
+  const double K = test::hencky_coefficient(p.poisson_ratio);
   std::printf("Hencky's coefficient at nu = %.2f: %.4f\n", p.poisson_ratio, K);
   for (double pressure : {100.0, 800.0}) {
     const double H_hencky = K * a * std::cbrt(pressure * a / (Y * h0));
