@@ -79,6 +79,9 @@ int main(int argc, char** argv) {
   app.add_option("--contact-passes", passes, "solves per step with new contacts prescribed (1: no re-solve)");
   app.add_option("--vacuum-move-spacings", move_spacings, "largest vacuum-step move in lattice spacings (0: off)");
   app.add_option("--refuse-collapse", refuse, "redo a step whose contacts collapse a face (1) or not (0)");
+  double glue_squeeze = defaults.max_glue_squeeze;
+  app.add_option("--max-glue-squeeze", glue_squeeze,
+                 "redo a step whose gluing shrinks a face by more than this fraction of its solved area (0: off)");
   double barrier_onset = defaults.compression_barrier_onset;
   app.add_option("--compression-barrier-onset", barrier_onset,
                  "thickness (in h0) above which the compression barrier acts (0: no barrier)");
@@ -104,6 +107,7 @@ int main(int argc, char** argv) {
       o.contact_passes = passes;
       o.max_vacuum_move_spacings = move_spacings;
       o.refuse_collapsing_contact = refuse;
+      o.max_glue_squeeze = glue_squeeze;
       o.compression_barrier_onset = barrier_onset;
       const double load0 = load_average(), cpu0 = cpu_seconds();
       const auto t0 = std::chrono::steady_clock::now();

@@ -73,7 +73,7 @@ TEST(PrepareFormability, ReliefGivesClosedMoldsAndAnHonestFormedSheet) {
   const fs::path d = host::test::temp_dir("tf_prepare_formability");
   const std::string model = write_textured_relief(d, 150, 15, 30);
   host::PrepareOptions o = quick(model, d / "out");
-  o.triangles = 1500;
+  o.triangles = 1000;
   const host::PrepareResult r = host::run_prepare(o);
   EXPECT_EQ(r.surface_kind, "rim");
   EXPECT_TRUE(r.mold_error.empty()) << r.mold_error;
@@ -91,8 +91,16 @@ TEST(PrepareFormability, ReliefGivesClosedMoldsAndAnHonestFormedSheet) {
       EXPECT_TRUE(x.contains("at_mm")) << x;
     }
   }
+  // Nothing on a relief pushes the sheet together: it is drawn onto it and stretched (areal draw
+  // ratio 1.04, mean wall 0.97 h0), so no face may be much thicker than the sheet was. At 1000
+  // triangles two faces were 1.228 h0 (1.42 / 1.28 / 1.14 / 1.15 / 1.33 h0 at 500 / 700 / 1500 /
+  // 2000 / 3000, in places that moved with the mesh, and the mean over a 12 mm disc around each
+  // 0.92-1.03 h0): gluing had projected vertices that went 3-4 mm through the relief in one step
+  // sideways onto its surface. With the gluing-squeeze refusal (SimulationOptions::
+  // max_glue_squeeze) 1.013 / 1.018 / 1.039 / 1.011 / 1.007 h0 at 700 / 1000 / 1500 / 2000 /
+  // 3000 (Dec 21).
   const double t0 = sim::Params{}.sheet_thickness_mm;
-  EXPECT_LE(f["thickest_outside_webs_and_folds_mm"].get<double>(), 1.2 * t0) << f.dump(1);
+  EXPECT_LE(f["thickest_outside_webs_and_folds_mm"].get<double>(), 1.1 * t0) << f.dump(1);
   EXPECT_GT(f["thinnest_wall_mm"].get<double>(), 0.0);
   for (const char* file : {"print.png", "preview.png", "thickness.png", "formed.obj"})
     EXPECT_TRUE(fs::exists(d / "out" / file)) << file;

@@ -36,6 +36,11 @@ std::string fmt_time(double t) {
   return buf;
 }
 
+double face_area(const Faces& F, int f, const Eigen::VectorXd& x) {
+  const Eigen::Vector3d a = x.segment<3>(3 * F(f, 0));
+  return 0.5 * (x.segment<3>(3 * F(f, 1)) - a).cross(x.segment<3>(3 * F(f, 2)) - a).norm();
+}
+
 // Per-vertex thickness: the mean of the incident faces' thicknesses.
 Eigen::VectorXd vertex_thickness(const Sheet& s) {
   Eigen::VectorXd h = Eigen::VectorXd::Zero(s.num_vertices());
@@ -348,9 +353,14 @@ FormingResult simulate_forming(const Mesh& mold, const Params& params, const Sim
         // Gluing at the projection can move a vertex toward its glued neighbours (onto a convex
         // shoulder of the mold, where the closest surface point lies toward them): a face
         // squeezed past the compression barrier's onset by the gluing, which the solve did not
-        // see, is refused too (the shorter step stops the vertex nearer the surface).
+        // see, is refused too (the shorter step stops the vertex nearer the surface). So is a
+        // step whose gluing shrinks a face by more than max_glue_squeeze of its solved area: a
+        // vertex projected back from deep inside the mold lands sideways, toward its glued
+        // neighbours (issue 10's relief: 1.00 -> 1.23 h0 in one gluing).
         if (!admissible.face_admissible(f, x1) ||
-            (barrier && barrier->squeezed(f, x1) && !barrier->squeezed(f, x) && !barrier->squeezed(f, x_solved)))
+            (barrier && barrier->squeezed(f, x1) && !barrier->squeezed(f, x) && !barrier->squeezed(f, x_solved)) ||
+            (options.max_glue_squeeze > 0 &&
+             face_area(sheet.F, f, x1) < (1 - options.max_glue_squeeze) * face_area(sheet.F, f, x_solved)))
           collapsed = true;
       }
       if (collapsed && ctl.dt * 0.5 >= ctl.dt_min) {

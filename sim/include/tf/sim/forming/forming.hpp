@@ -43,6 +43,18 @@ struct SimulationOptions {
   double max_vacuum_move_spacings = 1.0;
   // Redo a step shorter when its new contacts collapse or invert a face.
   bool refuse_collapsing_contact = true;
+  // Redo a step shorter when gluing its new contacts shrinks a face by more than this fraction
+  // of the area the solve gave it (0: off). Gluing projects a vertex that went through the mold
+  // onto the surface; the deeper it went, the farther that moves it sideways, and faces whose
+  // corners glued together were squeezed by up to 19 % (issue 10's relief: 1.23 h0 at 1000
+  // triangles, 1.33 h0 at 3000, in places that moved with the mesh). A shorter step goes less
+  // deep, so the squeeze vanishes as the step shrinks. Measured (Dec 21, docs/simulation.md,
+  // Contact): 0.05 holds the relief's thickest face at 1.01-1.04 h0 from 700 to 3000 triangles
+  // and the 10K pyramid's at 1.00 h0 (1.27 without), and the wall bands of test_forming_
+  // convergence agree better across meshes and steps, for 33 % more CPU time on the 10K pyramid
+  // (24 vacuum steps instead of 6); 0.1 costs 6 % and fixes the relief too, but the cone's bands
+  // then no longer converge in the step; 0.2 leaves the relief at 1.23 h0.
+  double max_glue_squeeze = 0.05;
   // The thickness, in h0, above which the compression barrier (compression_barrier.hpp)
   // resists a face's further squeezing; 0: no barrier (the membrane alone, which lets a face
   // collapse under a pull above its largest compressive force).
@@ -74,7 +86,7 @@ struct FormingTimings {
   int shifted_factorizations = 0;  // factorisations of a diagonally shifted Hessian
   int contact_resolves = 0;        // steps solved again with their new contacts prescribed
   int bounded_steps = 0;           // vacuum steps redone shorter for moving too far
-  int collapse_refusals = 0;       // steps redone shorter because gluing collapsed a face
+  int collapse_refusals = 0;       // steps redone shorter because gluing collapsed or squeezed a face
   // Process CPU time (all threads) per stage, seconds: the solver's stages (SolverTimings'
   // cpu_* fields), the contact queries (without their re-solves, which count as solver
   // stages), the post-step updates, and the whole run; the rest of cpu_total_s is per-step
