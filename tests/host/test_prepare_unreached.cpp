@@ -187,7 +187,15 @@ TEST(PrepareUnreached, OverhangIsAnUndercutRegionHatchedOnThePreview) {
     undercut += g["undercut_area_mm2"].get<double>();
     hidden += g["hidden_area_mm2"].get<double>();
     bridged += g["bridged_area_mm2"].get<double>();
-    EXPECT_EQ(g["reason"], "undercut") << g.dump(1);
+    // Undercuts, or single model faces at the cap's four vertical corners that the 9 mm lattice
+    // bridges from the cap to the plate (since the gluing-squeeze refusal, Dec 21: four faces of
+    // 2.5 mm² at x = +-25, y = +-19.2 mm; before, gluing projected sheet vertices sideways onto
+    // them): smaller than one sheet triangle (about 35 mm² here).
+    if (g["reason"] != "undercut") {
+      EXPECT_EQ(g["reason"], "bridged") << g.dump(1);
+      EXPECT_LT(g["area_mm2"].get<double>(), 10.0) << g.dump(1);
+      EXPECT_GT(std::abs(g["at_mm"][0].get<double>()), 24.0) << g.dump(1);
+    }
   }
   EXPECT_NEAR(area, undercut + hidden + bridged, 1e-6);
   EXPECT_LE(undercut, 1200.0 + 1e-6);
