@@ -218,7 +218,7 @@ TEST(FormingConvergence, PyramidThinnestWallOfThePapersCreepLawHasNoMeshLimit) {
 }
 
 TEST(FormingConvergence, PyramidThinnestWallThinsInTheRaiseNearTheApexNotInTheBaseCorner) {
-  // The trace behind the analysis above (SimulationOptions::on_step), at 1200 triangles: the
+  // The trace behind the analysis above (SimulationOptions::step_observer), at 1200 triangles: the
   // thinnest glued wall face lies in the upper half of the wall, its thickness at the end of the
   // raise is within 0.03 h0 of its final one (the vacuum only glues it), it had a corner glued
   // during the raise, and the faces at the concave base corner (centroid within 3 mm of the base
@@ -235,12 +235,13 @@ TEST(FormingConvergence, PyramidThinnestWallThinsInTheRaiseNearTheApexNotInTheBa
   Eigen::VectorXd h_end_of_raise;
   std::vector<double> glued_at_t;
   double vacuum_start = -1;
-  o.on_step = [&](const FormingStep& s) {
+  o.step_observer = [&](const FormingStep& s) {
     if (glued_at_t.empty()) glued_at_t.assign(s.state.size(), -1);
     for (size_t v = 0; v < s.state.size(); ++v)
       if (s.state[v] == VertexState::kGlued && glued_at_t[v] < 0) glued_at_t[v] = s.t_s;
     if (std::string(s.phase) == "raise") h_end_of_raise = s.thickness_m;
     if (std::string(s.phase) == "vacuum" && vacuum_start < 0) vacuum_start = s.t_s - s.dt_s;
+    return false;  // a trace: never stops the run
   };
   const FormingResult r = simulate_forming(make_pyramid_mold(base, height), p, o);
   ASSERT_TRUE(r.completed) << r.termination;

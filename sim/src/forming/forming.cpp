@@ -391,7 +391,6 @@ FormingResult simulate_forming(const Mesh& mold, const Params& params, const Sim
       const int nfree = count_free();
       const FormingStep step{ph.name, t, dt, mold_lift(t), x, sheet.thickness, sheet.state,
                              &res.F, &res.flat_mm, placed.translation, nfree};
-      if (options.on_step) options.on_step(step);
       report(progress, ph.name, ph.duration_s > 0 ? (t - t_start) / ph.duration_s : 1.0,
              "t = " + fmt_time(t) + ", dt = " + fmt_time(dt) + ", free vertices " + std::to_string(nfree));
       if (options.step_observer) {

@@ -14,8 +14,8 @@
 
 namespace tf::sim {
 
-// The state after an accepted step, for a caller that traces a run (SimulationOptions::on_step)
-// or watches it (step_observer, the calibration's early stop, issue 15): positions in the
+// The state after an accepted step, for a caller that traces a run (a test's trace) or watches
+// it (the calibration's early stop, issue 15), both through SimulationOptions::step_observer: positions in the
 // simulation frame (metres; the mold sits raised by mold_lift_m), per-face thickness and
 // per-vertex state as the next step will see them. Valid only during the call. A glued vertex
 // stays glued where it touched the mold (forming prescribes it there for the rest of the run),
@@ -88,8 +88,6 @@ struct SimulationOptions {
   double compression_barrier_onset = 1.5;
   // Its stiffness k in units of the membrane's (E_f = k Y V_f b(s)).
   double compression_barrier_stiffness = 10;
-  // Called after every accepted step (empty: not at all); a trace, not a control.
-  std::function<void(const FormingStep&)> on_step;
   // Watches every accepted step and may stop the run (see FormingStep); empty: none.
   StepObserver step_observer;
 };
