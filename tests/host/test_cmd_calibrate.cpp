@@ -192,7 +192,7 @@ TEST(CmdCalibrate, TwoMpiRanksGiveTheSingleProcessResult) {
 // measurement itself resolves (test_measure: 0.049 mm mean 3D error), fixed before this was run.
 TEST(CmdCalibrate, FastSearchChoosesWhatThePlainFullResolutionSearchChooses) {
   const fs::path d = temp_dir("cmd_calibrate");
-  const SyntheticMeasurement s = make_synthetic_measurement(d, truth(), 1200, {0.6, -0.8, 0}, 0.1);
+  const SyntheticMeasurement s = make_synthetic_measurement(d, truth(), 2400, {0.6, -0.8, 0}, 0.1);
   // Y and c_yield, the parameters the pyramid determines best, on a 3 x 3 grid; the rest fixed.
   const std::string ranges = write(d / "yc.json", R"({"youngs_modulus_pa": [1.5e6, 4.5e6], "creep_per_s": [430, 430],
                                         "yield_strain": [0.04, 0.1], "viscosity_s": [3.3e-5, 3.3e-5]})");
@@ -204,8 +204,8 @@ TEST(CmdCalibrate, FastSearchChoosesWhatThePlainFullResolutionSearchChooses) {
     EXPECT_EQ(r.exit_code, 0) << r.output;
     return read_json(d / name / "P_report.json");
   };
-  const auto plain = run("plain", " --search-triangles 600 --triangles 600");
-  const auto fast = run("fast", " --search-triangles 300 --triangles 600");
+  const auto plain = run("plain", " --search-triangles 1200 --triangles 1200");
+  const auto fast = run("fast", " --search-triangles 600 --triangles 1200");
   const double plain_error = plain["chosen"]["error_mm"].get<double>();
   const double fast_error = fast["chosen"]["error_mm"].get<double>();
   std::printf("plain: %s\nfast:  %s, %zu points at full resolution (discrepancy margin %.4f mm over %d)\n",

@@ -485,8 +485,11 @@ CalibrateResult calibrate(const CalibrateOptions& o, const CalibrationInputs& in
     if (g[i].completed) add_final(grid[i].u);
   }
   // Discrepancy probes: the points above are the coarse sheet's best, which favours points whose
-  // coarse error came out low, i.e. a small D; two points from a quarter and half way down the
-  // grid's ranking measure D where the coarse sheet has not chosen (step 5).
+  // coarse error came out low, i.e. a small D; four points a quarter, half and three quarters
+  // down the grid's ranking and its last measure D where the coarse sheet has not chosen (step
+  // 5). The last matters: a point the coarse sheet ranks worst may be so because its own D is
+  // the largest (a 300-triangle search once ranked the full sheet's best last, D 0.18 mm against
+  // 0.01-0.06 mm at the quarter and half probes, and the rule stopped with the best unchecked).
   const size_t candidates_first = fin.size();
   if (o.search_triangles != o.triangles && o.final_max > static_cast<int>(fin.size())) {
     // Ranked by the coarse error, or for a point the early stop abandoned by its lower bound;
@@ -498,7 +501,8 @@ CalibrateResult calibrate(const CalibrateOptions& o, const CalibrationInputs& in
     if (ranked.size() > 2 * fin.size()) {
       std::vector<EvaluationRequest> redo;
       std::vector<size_t> probes;
-      for (size_t r : {ranked.size() / 4, ranked.size() / 2}) {
+      for (size_t r : {ranked.size() / 4, ranked.size() / 2, 3 * ranked.size() / 4, ranked.size() - 1}) {
+        if (std::find(probes.begin(), probes.end(), ranked[r]) != probes.end()) continue;
         probes.push_back(ranked[r]);
         if (!g[ranked[r]].completed) redo.push_back(grid[ranked[r]]);
       }
