@@ -11,6 +11,7 @@
 #include "tf/sim/calibration/synthetic_measurement.hpp"
 #include "tf/sim/forming/forming.hpp"
 #include "tf/sim/mesh/mesh_io.hpp"
+#include "sim/small_machine.hpp"
 
 namespace tf::host::test {
 
@@ -19,14 +20,7 @@ inline std::string calibration_pyramid_obj() {
          "f 1 2 5\nf 2 3 5\nf 3 4 5\nf 4 1 5\nf 1 3 2\nf 1 4 3\n";
 }
 
-inline tf::sim::Params calibration_machine() {
-  tf::sim::Params p;
-  p.sheet_width_mm = 120;
-  p.sheet_length_mm = 130;
-  p.chamber_depth_mm = 60;
-  p.relaxation_time_s = 0.2;
-  return p;
-}
+inline tf::sim::Params calibration_machine() { return tf::sim::test::small_machine(); }
 
 struct SyntheticMeasurement {
   std::string mold, params, measured;

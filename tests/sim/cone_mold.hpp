@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "tf/sim/forming/forming.hpp"
+#include "small_machine.hpp"
 
 namespace tf::sim::test {
 
@@ -67,11 +68,7 @@ struct ConeCase {
   double wall() const { return depth() / std::sin(t); }
   Mesh mold() const { return cone_cavity_mold(0.048, top, r_rim, t, 96, 24); }
   Params params() const {
-    Params p;
-    p.sheet_width_mm = 120;
-    p.sheet_length_mm = 130;
-    p.chamber_depth_mm = 60;
-    p.relaxation_time_s = 0.2;
+    Params p = small_machine();
     p.vacuum_max_time_s = 0.5;  // the sheet is on the wall within milliseconds
     return p;
   }

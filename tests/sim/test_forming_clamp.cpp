@@ -7,6 +7,7 @@
 
 #include "tf/sim/forming/forming.hpp"
 #include "tf/sim/mold/example_molds.hpp"
+#include "small_machine.hpp"
 
 namespace tf::sim {
 namespace {
@@ -18,11 +19,7 @@ struct FrameBand {
 };
 
 FrameBand frame_band(double final_height_mm, int triangles) {
-  Params p;
-  p.sheet_width_mm = 120;
-  p.sheet_length_mm = 130;
-  p.chamber_depth_mm = 60;
-  p.relaxation_time_s = 0.2;
+  Params p = test::small_machine();
   p.mold_final_height_mm = final_height_mm;
   SimulationOptions o;
   o.target_triangles = triangles;

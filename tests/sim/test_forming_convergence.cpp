@@ -22,6 +22,7 @@
 #include "cone_mold.hpp"
 #include "tf/sim/forming/forming.hpp"
 #include "tf/sim/mold/example_molds.hpp"
+#include "small_machine.hpp"
 
 namespace tf::sim {
 namespace {
@@ -64,11 +65,7 @@ WallThickness cone_wall(const SimulationOptions& o) {
 // (a wall thickness a gauge could read, where the single face carries the lattice's scatter).
 WallThickness pyramid_wall(const SimulationOptions& o, double hardening = 0) {
   const double base = 0.06, height = 0.03, h0 = 1e-3;
-  Params p;
-  p.sheet_width_mm = 120;
-  p.sheet_length_mm = 130;
-  p.chamber_depth_mm = 60;
-  p.relaxation_time_s = 0.2;
+  Params p = test::small_machine();
   p.plastic_hardening_ratio = hardening;
   const FormingResult r = simulate_forming(make_pyramid_mold(base, height), p, o);
   EXPECT_TRUE(r.completed) << r.termination;
@@ -226,11 +223,7 @@ TEST(FormingConvergence, PyramidThinnestWallThinsInTheRaiseNearTheApexNotInTheBa
   // (0, -6.8, 23.7) mm, 0.3737 h0 at the end of the raise, 0.3770 at the end, a corner glued
   // 156 ms before the vacuum; base corner at least 0.796 h0, glued last, 0.49 ms into the vacuum.
   const double base = 0.06, height = 0.03, h0 = 1e-3;
-  Params p;
-  p.sheet_width_mm = 120;
-  p.sheet_length_mm = 130;
-  p.chamber_depth_mm = 60;
-  p.relaxation_time_s = 0.2;
+  Params p = test::small_machine();
   SimulationOptions o = scaled_steps(1200, 1.0);
   Eigen::VectorXd h_end_of_raise;
   std::vector<double> glued_at_t;

@@ -10,6 +10,7 @@
 #include "tf/sim/forming/contact.hpp"
 #include "tf/sim/forming/forming.hpp"
 #include "tf/sim/mold/example_molds.hpp"
+#include "small_machine.hpp"
 
 namespace tf::sim {
 namespace {
@@ -21,14 +22,7 @@ Mesh pyramid(double base_m, double height_m, const Eigen::Vector3d& shift) {
   return m;
 }
 
-Params small_machine() {
-  Params p;
-  p.sheet_width_mm = 120;
-  p.sheet_length_mm = 130;
-  p.chamber_depth_mm = 60;
-  p.relaxation_time_s = 0.2;
-  return p;
-}
+using test::small_machine;
 
 int mirror_vertex(const FormingResult& r, int v, bool mx) {
   Eigen::RowVector2d t = r.flat_mm.row(v);

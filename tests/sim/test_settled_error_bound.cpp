@@ -11,18 +11,12 @@
 #include "tf/sim/calibration/synthetic_measurement.hpp"
 #include "tf/sim/forming/forming.hpp"
 #include "tf/sim/mold/example_molds.hpp"
+#include "small_machine.hpp"
 
 namespace tf::sim {
 namespace {
 
-Params small_machine() {
-  Params p;
-  p.sheet_width_mm = 120;
-  p.sheet_length_mm = 130;
-  p.chamber_depth_mm = 60;
-  p.relaxation_time_s = 0.2;
-  return p;
-}
+using test::small_machine;
 
 struct Case {
   Mesh mold = make_pyramid_mold(0.06, 0.03);
