@@ -8,6 +8,7 @@
 #include "element_loop.hpp"
 #include "tf/sim/error.hpp"
 #include "tf/sim/forming/psd_projection.hpp"
+#include "tf/sim/forming/sheet_mesh.hpp"
 
 namespace tf::sim {
 namespace {
@@ -45,30 +46,22 @@ CompressionBarrier::CompressionBarrier(const Sheet& sheet, double youngs_modulus
 }
 
 bool CompressionBarrier::squeezed(int f, const Eigen::VectorXd& x) const {
-  const Eigen::Vector3d a = x.segment<3>(3 * sheet_.F(f, 0)), b = x.segment<3>(3 * sheet_.F(f, 1)),
-                        c = x.segment<3>(3 * sheet_.F(f, 2));
-  return 0.5 * (b - a).cross(c - a).norm() < onset_area_[f];
+  return face_area(sheet_.F, f, x) < onset_area_[f];
 }
 
 double CompressionBarrier::evaluate(const Eigen::VectorXd& x, Eigen::VectorXd* grad, Triplets* hess,
                                     bool project) const {
   const Faces& F = sheet_.F;
   auto vertices = [&](int f) { return std::array<int, 3>{F(f, 0), F(f, 1), F(f, 2)}; };
-  // n = (p1 - p0) x (p2 - p0), A = |n| / 2, s = A / A_onset: one expression for the kernel and
-  // for the test that leaves a face out.
-  auto normal = [&](int f) {
-    const Eigen::Vector3d p0 = x.segment<3>(3 * F(f, 0));
-    return Eigen::Vector3d((x.segment<3>(3 * F(f, 1)) - p0).cross(x.segment<3>(3 * F(f, 2)) - p0));
-  };
   // A face thinner than the onset (s >= 1) has b = b' = 0 (the kernel's zeros below): it is
   // left out of the loop, so only faces the barrier acts on write Hessian blocks (issue 9: the
   // zero blocks of every face cost 5 % of the 10K pyramid's CPU time and 15 % of its memory).
   // NaN positions give s = NaN, which is not left out (the kernel returns +infinity for them).
-  auto inactive = [&](int f) { return 0.5 * normal(f).norm() / onset_area_[f] >= 1; };
+  auto inactive = [&](int f) { return face_area(F, f, x) / onset_area_[f] >= 1; };
   auto kernel = [&](int f, Eigen::Matrix<double, 9, 1>* g, Eigen::Matrix<double, 9, 9>* H) -> double {
     const Eigen::Vector3d p[3] = {x.segment<3>(3 * F(f, 0)), x.segment<3>(3 * F(f, 1)), x.segment<3>(3 * F(f, 2))};
-    // dn/dp_i = -skew(p_{i+1} - p_{i-1}).
-    const Eigen::Vector3d n = normal(f);
+    // n = (p1 - p0) x (p2 - p0), A = |n| / 2 (face_area's formula); dn/dp_i = -skew(p_{i+1} - p_{i-1}).
+    const Eigen::Vector3d n = (p[1] - p[0]).cross(p[2] - p[0]);
     const double nn = n.norm();
     const double A0 = onset_area_[f];
     const BarrierValue bv = compression_barrier_profile(0.5 * nn / A0);

@@ -36,11 +36,6 @@ std::string fmt_time(double t) {
   return buf;
 }
 
-double face_area(const Faces& F, int f, const Eigen::VectorXd& x) {
-  const Eigen::Vector3d a = x.segment<3>(3 * F(f, 0));
-  return 0.5 * (x.segment<3>(3 * F(f, 1)) - a).cross(x.segment<3>(3 * F(f, 2)) - a).norm();
-}
-
 // Per-vertex thickness: the mean of the incident faces' thicknesses.
 Eigen::VectorXd vertex_thickness(const Sheet& s) {
   Eigen::VectorXd h = Eigen::VectorXd::Zero(s.num_vertices());

@@ -10,6 +10,7 @@
 #include "tf/sim/forming/dihedral_angle.hpp"
 #include "tf/sim/error.hpp"
 #include "tf/sim/forming/green_strain.hpp"
+#include "tf/sim/forming/sheet_mesh.hpp"
 
 namespace tf::sim {
 namespace {
@@ -202,8 +203,7 @@ void update_thickness(Sheet& sheet, const Eigen::VectorXd& x) {
   check_positions(sheet, x, "thickness");
   sheet.thickness.resize(sheet.num_faces());
   for (int f = 0; f < sheet.num_faces(); ++f) {
-    const Vec3 x0 = x.segment<3>(3 * sheet.F(f, 0));
-    const double area = 0.5 * (x.segment<3>(3 * sheet.F(f, 1)) - x0).cross(x.segment<3>(3 * sheet.F(f, 2)) - x0).norm();
+    const double area = face_area(sheet.F, f, x);
     if (!(area > 0.0))
       throw Error("sheet face " + std::to_string(f) + " has collapsed to zero area; its thickness V / A is "
                   "undefined (the step that produced it should have been rejected)");
