@@ -102,7 +102,7 @@ Evaluation run_one(const CalibrationInputs& in, const EvaluationRequest& q, int 
     sim::SettledErrorBound bound(in.measured, max_translation_mm);
     double bound_mm = 0;
     int last_free = -1;
-    bool in_vacuum = false;
+    bool in_vacuum = false, abandoned = false;
     if (stop_above) {
       so.step_observer = [&](const sim::FormingStep& s) {
         // The bound changes only when vertices settle: they glue, or the clamped ones once the
@@ -114,7 +114,8 @@ Evaluation run_one(const CalibrationInputs& in, const EvaluationRequest& q, int 
         in_vacuum = vacuum;
         const double b = bound.lower_bound_mm(s);
         if (b > bound_mm) bound_mm = b;
-        return bound_mm > stop_above->load();
+        abandoned = bound_mm > stop_above->load();
+        return abandoned;
       };
     }
     sim::FormingResult r;
@@ -127,7 +128,7 @@ Evaluation run_one(const CalibrationInputs& in, const EvaluationRequest& q, int 
     e.completed = r.completed;
     e.termination = r.termination;
     if (q.keep_points) e.point_error_mm = me.point_error_mm;
-    if (stop_above && !r.completed && r.termination.find("step observer") != std::string::npos) {
+    if (abandoned && !r.completed) {
       // Abandoned: it cannot be among the points the stage keeps (see Runner::StopRule).
       std::ostringstream t;
       t.precision(4);
