@@ -291,3 +291,57 @@ TEST(BendingEnergy, GaussNewtonBlockEqualsFiniteDifferenceHessianAtRestAngleAndI
     }
   }
 }
+
+// kEigenClamp takes the Gauss-Newton block 2K g g^T where the curvature part is negligible,
+// 2 |a| |H_theta|_F <= kNegligibleHingeCurvature 2K |g|^2 (bending_energy.hpp): there the
+// block is exactly Gauss-Newton's and within twice that fraction of 2K |g|^2 of the clamped
+// exact block; above it, the clamped exact block. Rest angles are set a chosen multiple of the
+// threshold's angle change away, at folded, flat and random hinges, so both branches run.
+TEST(BendingEnergy, NegligibleCurvatureTakesTheGaussNewtonBlockWithinItsBound) {
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<double> u(-1, 1);
+  const double k = 0.7, eta = kNegligibleHingeCurvature;
+  int below = 0, above = 0;
+  for (int t = 0; t < 30; ++t) {
+    V3 x[4];
+    folded_hinge(t < 10 ? 0.3 * t - 1.2 : 0.5 * u(rng), x);
+    if (t >= 10)
+      for (V3& p : x) p += 0.2 * V3(u(rng), u(rng), u(rng));
+    Vec12 g;
+    Mat12 Ht;
+    const double theta = dihedral_angle(x[0], x[1], x[2], x[3], &g, &Ht);
+    // |a| |H_theta| = eta K |g|^2 at delta_star (a = k delta, K = k).
+    const double delta_star = eta * g.squaredNorm() / Ht.norm();
+    for (double f : {0.5, 0.99, 1.01, 3.0, 50.0}) {
+      const double delta = f * delta_star;
+      std::vector<Hinge> hinges{Hinge{0, 1, 2, 3, 0, 1}};
+      Eigen::VectorXd xs(12), rest_v(1);
+      for (int a = 0; a < 4; ++a) xs.segment<3>(3 * a) = x[a];
+      rest_v[0] = theta - delta;
+      const HingeSprings springs[1] = {{&rest_v, Eigen::VectorXd::Constant(1, k)}};
+      Triplets trip;
+      evaluate_bending_hinges(hinges, springs, xs, nullptr, &trip, true, HingePsd::kEigenClamp);
+      Eigen::SparseMatrix<double> S(12, 12);
+      S.setFromTriplets(trip.begin(), trip.end());
+      const Mat12 used = Mat12(Eigen::MatrixXd(S));
+      const Mat12 gn = 2 * k * g * g.transpose();
+      Mat12 clamped = gn + 2 * k * delta * Ht;
+      project_psd<12>(clamped);
+      if (f < 1) {
+        ++below;
+        EXPECT_LT((used - gn).norm(), 1e-14 * gn.norm()) << t << " " << f;
+        EXPECT_LE((used - clamped).norm(), 2 * eta * 2 * k * g.squaredNorm() * (1 + 1e-9)) << t << " " << f;
+      } else {
+        ++above;
+        EXPECT_LT((used - clamped).norm(), 1e-10 * clamped.norm()) << t << " " << f;
+        if (f >= 3) {
+          EXPECT_GT((used - gn).norm(), 1e-3 * eta * gn.norm()) << t << " " << f;
+        }
+      }
+      Eigen::SelfAdjointEigenSolver<Mat12> eig(used);
+      EXPECT_GE(eig.eigenvalues()[0], -1e-12 * eig.eigenvalues().maxCoeff());
+    }
+  }
+  EXPECT_EQ(below, 60);
+  EXPECT_EQ(above, 90);
+}

@@ -1,6 +1,7 @@
 // Discrete-shell hinge energy over the sheet's interior edges.
 #include "tf/sim/forming/bending_energy.hpp"
 
+#include <cmath>
 #include <string>
 
 #include "forming/element_loop.hpp"
@@ -76,7 +77,9 @@ double evaluate_bending_hinges(const std::vector<Hinge>& hinges, std::span<const
     }
     if (g) *g = (2.0 * a) * dtheta;
     if (H) {
-      if (gauss_newton) {
+      // Gauss-Newton by choice, or where the curvature part is negligible (kEigenClamp's note).
+      if (gauss_newton ||
+          (project && std::abs(a) * H->norm() <= kNegligibleHingeCurvature * K * dtheta.squaredNorm())) {
         H->noalias() = (2.0 * K) * dtheta * dtheta.transpose();
       } else {
         *H = (2.0 * K) * dtheta * dtheta.transpose() + (2.0 * a) * *H;

@@ -87,7 +87,10 @@ std::vector<char> vacuum_activity(const Sheet& sheet, const Eigen::VectorXd& x, 
 // keeps it within max_vacuum_move_spacings lattice spacings at that acceleration from its
 // current speed is the first the move bound would accept; starting at max_step_vacuum_s
 // instead was refused for moving ~10 spacings after a full solve (10K pyramid: 11 Newton
-// iterations, 6 fresh Hessians). The move bound still checks the step.
+// iterations, 6 fresh Hessians). A backward-Euler step moves by v dt + a dt^2 under a constant
+// acceleration (v1 = v0 + a dt, x1 = x0 + v1 dt), twice the exact 1/2 a dt^2: sized for the
+// exact motion, the first step moved 1.8 bounds and was refused after 26 Newton iterations
+// (2.5K pyramid, Dec 21). The move bound still checks the step.
 double vacuum_onset_step_s(const Sheet& sheet, const Eigen::VectorXd& vel, const Params& params,
                            const SimulationOptions& options, double spacing) {
   const double p = params.vacuum_pressure_kpa * 1e3;
@@ -103,7 +106,7 @@ double vacuum_onset_step_s(const Sheet& sheet, const Eigen::VectorXd& vel, const
     if (sheet.state[i] == VertexState::kFree) v = std::max(v, vel.segment<3>(3 * i).norm());
   if (!std::isfinite(h)) return std::numeric_limits<double>::infinity();
   const double a = p / (params.density_kg_per_m3 * h);
-  return (std::sqrt(v * v + 2 * a * bound) - v) / a;  // 1/2 a dt^2 + v dt = bound
+  return (std::sqrt(v * v + 4 * a * bound) - v) / (2 * a);  // a dt^2 + v dt = bound
 }
 
 // The vacuum's steps aim at this fraction of max_glue_squeeze (see the controller below).

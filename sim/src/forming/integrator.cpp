@@ -526,21 +526,24 @@ StepResult BackwardEulerSolver::step(const Eigen::VectorXd& x_k, const Eigen::Ve
   double last_stale_move = std::numeric_limits<double>::infinity();
   for (int it = 0; it < settings_.max_iterations; ++it) {
     r.newton_iterations = it + 1;
-    // A factorisation of an earlier iteration (or step, same dt and free set) is reused while
+    // A factorisation of an earlier iteration (or step, the same free set) is reused while
     // it keeps descending fast: such an iteration needs only the gradient, no Hessian and no
     // factorisation. It falls back to a fresh Hessian when the stale direction does not
     // descend, needs a line search, or contracts by less than half.
     // A factorisation made for another step size is still a good preconditioner-like direction
     // (the mass and viscous parts scale with 1/dt^2 and 1/dt): the same tests reject it when it
-    // is not, so reuse it within a factor of 2 of its dt.
+    // is not, at the cost of one solve and one potential, against a fresh Hessian's assembly and
+    // factorisation (2.5K pyramid: about 1 ms against 17 ms). So it is tried at any dt: the
+    // raise's approach halves dt each step with the sheet at rest, and a reuse window of a
+    // factor 2 of dt (missed by round-off at exact halvings) cost a fresh Hessian every other
+    // step there (2.5K: 46 -> 41 fresh Hessians, the sheet the same to 1e-3 mm).
     // Also for a free set within the factorised one (contact fixed vertices since): the
     // factorised matrix, with the now fixed rows' right-hand side zero, gives a descent direction
     // for the free ones (its inverse is positive definite), close to Newton's while the mass term
     // dominates (the vacuum's steps of ~10 us, where every step and contact re-solve had fixed
     // vertices and so took a fresh Hessian).
-    const double dt_ratio = factor_valid_ ? dt / factor_dt_ : 0.0;
-    bool stale = settings_.reuse_factorization && !force_fresh && factor_valid_ && dt_ratio >= 0.5 &&
-                 dt_ratio <= 2.0 && (factor_red_ == red || (settings_.reuse_across_fixing && within_factor_rows(red)));
+    bool stale = settings_.reuse_factorization && !force_fresh && factor_valid_ &&
+                 (factor_red_ == red || (settings_.reuse_across_fixing && within_factor_rows(red)));
     force_fresh = false;
     auto t0 = Clock::now();
     Eigen::VectorXd gr(m);
@@ -636,7 +639,6 @@ StepResult BackwardEulerSolver::step(const Eigen::VectorXd& x_k, const Eigen::Ve
       return r;
     }
     factor_valid_ = true;
-    factor_dt_ = dt;
     factor_red_ = red;
     last_stale_move = std::numeric_limits<double>::infinity();
     }

@@ -33,7 +33,12 @@ double bending_hinge_energy(const Eigen::Vector3d& x0, const Eigen::Vector3d& x1
 // (theta - rest_p), g and H_theta the angle's gradient and Hessian).
 enum class HingePsd {
   // The exact block with its negative eigenvalues clamped to zero (the nearest PSD matrix);
-  // one 9x9 eigen-decomposition per hinge away from its rest angles.
+  // one 8x8 eigen-decomposition per hinge away from its rest angles (psd_projection.hpp). A
+  // hinge whose curvature part is negligible, 2 |a| |H_theta|_F <= kNegligibleHingeCurvature
+  // 2 K |g|^2 (the Gauss-Newton part's one eigenvalue), takes the Gauss-Newton block instead:
+  // it differs from the clamped block by at most twice that fraction of its eigenvalue in the
+  // Frobenius norm (the clamp is the PSD matrix nearest the exact block, so no farther from it
+  // than the Gauss-Newton block is), and needs no eigen-decomposition.
   kEigenClamp,
   // The Gauss-Newton block 2 K g g^T: PSD by construction, no eigen-decomposition and no
   // H_theta (6x cheaper assembly, docs/PERFORMANCE.md). It drops 2 a H_theta, small because the
@@ -46,6 +51,12 @@ enum class HingePsd {
   kGaussNewton,
 };
 inline constexpr HingePsd kDefaultHingePsd = HingePsd::kEigenClamp;
+// About 80 % of the pyramid's hinges pass this test at every fresh Hessian (the sheet is flat or
+// bent at its rest angles almost everywhere): fresh Hessians' CPU time 0.62 -> 0.27 s at 2.5K
+// triangles, 2.85 -> 1.40 s at 10K, the same Newton iterations; the formed sheet the same to
+// 3e-6 mm at 2.5K; at 10K to 0.003 mm at the 99th percentile and 0.11 mm at one vertex (a glue
+// point that moved within the 1 um tolerance, amplified by sticky contact; docs/PERFORMANCE.md).
+inline constexpr double kNegligibleHingeCurvature = 1e-2;
 
 // The corner of face f holding vertex v (0..2), or -1: locates a hinge edge in
 // Sheet::rest_sq_len (the hinge edge of f0 is the one opposite v2, of f1 the one opposite v3).

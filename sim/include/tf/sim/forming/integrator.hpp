@@ -32,7 +32,7 @@ struct NewtonSettings {
   // Evaluate each elastic term and its viscous counterpart over the same elements as one term
   // (combined_energy.hpp): one pass, one PSD projection and one triplet block per element.
   bool combine_elastic_and_viscous = true;
-  // Reuse the last factorisation (same dt, same free set) while it descends fast; see step().
+  // Reuse the last factorisation (any dt, the same free set) while it descends fast; see step().
   bool reuse_factorization = true;
   // ... also when vertices were fixed since it was made (the free set within its rows).
   bool reuse_across_fixing = true;
@@ -129,8 +129,7 @@ class BackwardEulerSolver {
   SolverTimings timings_;
   std::unique_ptr<Factorizer> factorizer_;
   std::unique_ptr<Assembly> assembly_;
-  bool factor_valid_ = false;  // factorizer_ holds a usable factorisation for factor_dt_, factor_red_
-  double factor_dt_ = 0;
+  bool factor_valid_ = false;  // factorizer_ holds a usable factorisation for factor_red_
   std::vector<int> factor_red_;
   std::vector<int> factor_rows_;  // full coordinate -> row of the factorised matrix (-1: none)
   int factor_row_count_ = 0;
