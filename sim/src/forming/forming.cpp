@@ -335,6 +335,34 @@ FormingResult simulate_forming(const Mesh& mold, const Params& params, const Sim
       const std::vector<VertexState> state_before = sheet.state;
       std::vector<int> newly_glued;
       const Eigen::VectorXd x_solved = x1;  // the first solve's end of step, before any gluing
+      // A step whose gluing collapses or inverts a face (neighbours glued closer than the
+      // admissible-step bound allows) is refused and redone shorter. Gluing at the projection
+      // can move a vertex toward its glued neighbours (onto a convex shoulder of the mold, where
+      // the closest surface point lies toward them): a face squeezed past the compression
+      // barrier's onset by the gluing, which the solve did not see, is refused too (the shorter
+      // step stops the vertex nearer the surface). So is a step whose gluing shrinks a face by
+      // more than max_glue_squeeze of its solved area: a vertex projected back from deep inside
+      // the mold lands sideways, toward its glued neighbours (issue 10's relief: 1.00 -> 1.23 h0
+      // in one gluing). settled_only: only the faces with no free corner left, which a re-solve
+      // cannot move; *squeeze: the largest fraction by which the gluing shrank a face looked at.
+      auto gluing_refused = [&](bool settled_only, double* squeeze) {
+        bool refused = false;
+        for (int f = 0; f < sheet.num_faces(); ++f) {
+          bool touched = false, settled = true;
+          for (int k = 0; k < 3; ++k) {
+            const int v = sheet.F(f, k);
+            touched |= sheet.state[v] == VertexState::kGlued && state_before[v] == VertexState::kFree;
+            settled &= sheet.state[v] != VertexState::kFree;
+          }
+          if (!touched || (settled_only && !settled)) continue;
+          const double solved_area = face_area(sheet.F, f, x_solved), area = face_area(sheet.F, f, x1);
+          *squeeze = std::max(*squeeze, 1 - area / solved_area);
+          refused |= !admissible.face_admissible(f, x1) ||
+                     (barrier && barrier->squeezed(f, x1) && !barrier->squeezed(f, x) && !barrier->squeezed(f, x_solved)) ||
+                     (options.max_glue_squeeze > 0 && area < (1 - options.max_glue_squeeze) * solved_area);
+        }
+        return refused;
+      };
       for (int pass = 0;; ++pass) {
         int newly = 0;
         CpuLap query_cpu;
@@ -352,6 +380,12 @@ FormingResult simulate_forming(const Mesh& mold, const Params& params, const Sim
         }
         query_cpu.lap(&res.timings.cpu_contact_query_s);
         if (newly == 0 || pass + 1 >= options.contact_passes) break;
+        // A face whose corners are all glued now is final: if it is refused, so is the step (when
+        // it can still be shortened), and the re-solve is not made (the 2.5K pyramid's first
+        // vacuum attempt: 11 Newton iterations).
+        double settled_squeeze = 0;
+        if (options.refuse_collapsing_contact && ctl.dt * 0.5 >= ctl.dt_min && gluing_refused(true, &settled_squeeze))
+          break;
         std::vector<bool> fixed2(nv);
         Eigen::VectorXd x_presc2 = x1;
         for (int v = 0; v < nv; ++v) fixed2[v] = sheet.state[v] != VertexState::kFree;
@@ -368,29 +402,9 @@ FormingResult simulate_forming(const Mesh& mold, const Params& params, const Sim
         x1 = x2;
       }
       res.timings.contact_s += since(tc);
-      // A step whose gluing collapses or inverts a face (neighbours glued closer than the
-      // admissible-step bound allows) is refused and redone shorter.
       bool collapsed = false;
       double squeeze = 0;  // the largest fraction by which this step's gluing shrank a face
-      for (int f = 0; options.refuse_collapsing_contact && f < sheet.num_faces() && !newly_glued.empty(); ++f) {
-        bool touched = false;
-        for (int k = 0; k < 3; ++k)
-          touched |= sheet.state[sheet.F(f, k)] == VertexState::kGlued && state_before[sheet.F(f, k)] == VertexState::kFree;
-        if (!touched) continue;
-        // Gluing at the projection can move a vertex toward its glued neighbours (onto a convex
-        // shoulder of the mold, where the closest surface point lies toward them): a face
-        // squeezed past the compression barrier's onset by the gluing, which the solve did not
-        // see, is refused too (the shorter step stops the vertex nearer the surface). So is a
-        // step whose gluing shrinks a face by more than max_glue_squeeze of its solved area: a
-        // vertex projected back from deep inside the mold lands sideways, toward its glued
-        // neighbours (issue 10's relief: 1.00 -> 1.23 h0 in one gluing).
-        squeeze = std::max(squeeze, 1 - face_area(sheet.F, f, x1) / face_area(sheet.F, f, x_solved));
-        if (!admissible.face_admissible(f, x1) ||
-            (barrier && barrier->squeezed(f, x1) && !barrier->squeezed(f, x) && !barrier->squeezed(f, x_solved)) ||
-            (options.max_glue_squeeze > 0 &&
-             face_area(sheet.F, f, x1) < (1 - options.max_glue_squeeze) * face_area(sheet.F, f, x_solved)))
-          collapsed = true;
-      }
+      if (options.refuse_collapsing_contact && !newly_glued.empty()) collapsed = gluing_refused(false, &squeeze);
       if (collapsed && ctl.dt * 0.5 >= ctl.dt_min) {
         sheet.state = state_before;
         ++res.timings.rejected_steps;
