@@ -44,8 +44,12 @@ struct SimulationOptions {
   int target_triangles = 10000;  // sheet resolution
   double max_wall_time_s = 0;    // 0: no limit
   // Solver controls (defaults are what the docs' convergence study used). Largest step per
-  // phase (s); the raise's is also limited to max_raise_step_m of mold travel per step.
-  double max_step_relaxation_s = 0.05;
+  // phase (s); the raise's is also limited to max_raise_step_m of mold travel per step. The
+  // relaxation's sag reaches its equilibrium at any step (backward Euler; its steps end in one
+  // Newton iteration after 0.6 s): on the 2.5K pyramid steps of 12.5 ms, 50 ms, 0.2 s and the
+  // whole 1 s gave the same formed sheet to 0.005 mm at the 99th percentile (Dec 21; 0.05 s until
+  // then, 20 steps against 5).
+  double max_step_relaxation_s = 0.2;
   double max_step_vacuum_s = 2e-3;
   double max_raise_step_m = 1e-3;
   double newton_tolerance_m = 1e-6;  // largest vertex move of a converged Newton iteration
