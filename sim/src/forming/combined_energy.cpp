@@ -5,29 +5,36 @@
 
 namespace tf::sim {
 
-CombinedMembraneEnergy::CombinedMembraneEnergy(const MembraneEnergy& elastic, const ViscousMembraneEnergy& viscous)
-    : elastic_(elastic), viscous_(viscous) {
+namespace {
+const MembraneEnergy& same_membrane_material(const MembraneEnergy& elastic, const ViscousMembraneEnergy& viscous) {
   if (&elastic.sheet() != &viscous.sheet() || elastic.poisson_ratio() != viscous.poisson_ratio())
     throw Error("combined membrane energy: the elastic and viscous terms are over different sheets or materials");
+  return elastic;
 }
+const BendingEnergy& same_bending_sheet(const BendingEnergy& elastic, const ViscousBendingEnergy& viscous) {
+  if (&elastic.sheet() != &viscous.sheet())
+    throw Error("combined bending energy: the elastic and viscous terms are over different sheets");
+  return elastic;
+}
+}  // namespace
+
+CombinedMembraneEnergy::CombinedMembraneEnergy(const MembraneEnergy& elastic, const ViscousMembraneEnergy& viscous)
+    : elastic_(same_membrane_material(elastic, viscous)),
+      springs_{with_quadratic_forms(elastic.springs(), elastic.poisson_ratio()),
+               with_quadratic_forms(viscous.springs(), elastic.poisson_ratio())} {}
 
 double CombinedMembraneEnergy::evaluate(const Eigen::VectorXd& x, Eigen::VectorXd* grad, Triplets* hess,
                                         bool project) const {
-  const FaceSprings s[2] = {elastic_.springs(), viscous_.springs()};
-  return evaluate_membrane_faces(elastic_.sheet().F, s, elastic_.poisson_ratio(), x, grad, hess, project,
+  return evaluate_membrane_faces(elastic_.sheet().F, springs_, elastic_.poisson_ratio(), x, grad, hess, project,
                                  fixed_vertices());
 }
 
 CombinedBendingEnergy::CombinedBendingEnergy(const BendingEnergy& elastic, const ViscousBendingEnergy& viscous)
-    : elastic_(elastic), viscous_(viscous) {
-  if (&elastic.sheet() != &viscous.sheet())
-    throw Error("combined bending energy: the elastic and viscous terms are over different sheets");
-}
+    : elastic_(same_bending_sheet(elastic, viscous)), springs_{elastic.springs(), viscous.springs()} {}
 
 double CombinedBendingEnergy::evaluate(const Eigen::VectorXd& x, Eigen::VectorXd* grad, Triplets* hess,
                                        bool project) const {
-  const HingeSprings s[2] = {elastic_.springs(), viscous_.springs()};
-  return evaluate_bending_hinges(elastic_.sheet().hinges, s, x, grad, hess, project, elastic_.psd(),
+  return evaluate_bending_hinges(elastic_.sheet().hinges, springs_, x, grad, hess, project, elastic_.psd(),
                                  fixed_vertices());
 }
 

@@ -1,6 +1,9 @@
 // St. Venant-Kirchhoff stretching as a quadratic form in the squared-length changes.
 #include "tf/sim/forming/membrane_energy.hpp"
 
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+
 #include <cmath>
 
 #include "forming/element_loop.hpp"
@@ -85,7 +88,8 @@ double evaluate_membrane_faces(const Faces& F, std::span<const FaceSprings> spri
   const int nf = static_cast<int>(F.rows());
   if (x.size() % 3 != 0) throw Error("membrane energy: positions are not 3 coordinates per vertex");
   for (const FaceSprings& sp : springs)
-    if (!sp.rest_sq_len || sp.rest_sq_len->rows() != nf || sp.modulus.size() != nf)
+    if (!sp.rest_sq_len || sp.rest_sq_len->rows() != nf || sp.modulus.size() != nf ||
+        (!sp.quadratic_form.empty() && static_cast<int>(sp.quadratic_form.size()) != nf))
       throw Error("membrane energy: rest lengths and thickness do not match the sheet's " + std::to_string(nf) +
                   " faces");
   if (grad && grad->size() != x.size()) throw Error("membrane energy: gradient size differs from positions");
@@ -102,7 +106,7 @@ double evaluate_membrane_faces(const Faces& F, std::span<const FaceSprings> spri
     Mat3 Qsum = Mat3::Zero();
     for (const FaceSprings& sp : springs) {
       const Vec3 rest = sp.rest_sq_len->row(f).transpose();
-      const Mat3 Q = membrane_quadratic_form(rest, sp.modulus[f], nu);
+      const Mat3 Q = sp.quadratic_form.empty() ? membrane_quadratic_form(rest, sp.modulus[f], nu) : sp.quadratic_form[f];
       const Vec3 s = l2 - rest;
       const Vec3 qp = Q * s;
       energy += s.dot(qp);
@@ -118,11 +122,23 @@ double evaluate_membrane_faces(const Faces& F, std::span<const FaceSprings> spri
   return detail::assemble_elements<9>(nf, vertices, kernel, grad, hess, fixed);
 }
 
+FaceSprings with_quadratic_forms(FaceSprings springs, double nu) {
+  const int nf = static_cast<int>(springs.modulus.size());
+  if (!springs.rest_sq_len || springs.rest_sq_len->rows() != nf)
+    throw Error("membrane energy: rest lengths and moduli of different face counts");
+  springs.quadratic_form.resize(static_cast<size_t>(nf));
+  tbb::parallel_for(tbb::blocked_range<int>(0, nf, 256), [&](const tbb::blocked_range<int>& r) {
+    for (int f = r.begin(); f != r.end(); ++f)
+      springs.quadratic_form[f] = membrane_quadratic_form(springs.rest_sq_len->row(f).transpose(), springs.modulus[f], nu);
+  });
+  return springs;
+}
+
 MembraneEnergy::MembraneEnergy(const Sheet& sheet, const Params& params)
     : sheet_(sheet), youngs_modulus_pa_(params.youngs_modulus_pa), poisson_ratio_(params.poisson_ratio) {}
 
 FaceSprings MembraneEnergy::springs() const {
-  FaceSprings s{&sheet_.rest_sq_len, sheet_.thickness * (youngs_modulus_pa_ / (1.0 - poisson_ratio_ * poisson_ratio_))};
+  FaceSprings s{&sheet_.rest_sq_len, sheet_.thickness * (youngs_modulus_pa_ / (1.0 - poisson_ratio_ * poisson_ratio_)), {}};
   // Faces that creep during the step carry the effective modulus of the exactly integrated
   // creep law (prepare_creep_step in plasticity.hpp).
   if (sheet_.modulus_factor.size() == s.modulus.size()) s.modulus.array() *= sheet_.modulus_factor.array();

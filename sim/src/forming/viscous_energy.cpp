@@ -48,7 +48,8 @@ void ViscousMembraneEnergy::reset(double dt, const Eigen::VectorXd& x_prev) {
 
 FaceSprings ViscousMembraneEnergy::springs() const {
   return {&ref_sq_len_,
-          sheet_.thickness * (viscosity_s_ / dt_ * youngs_modulus_pa_ / (1.0 - poisson_ratio_ * poisson_ratio_))};
+          sheet_.thickness * (viscosity_s_ / dt_ * youngs_modulus_pa_ / (1.0 - poisson_ratio_ * poisson_ratio_)),
+          {}};
 }
 
 double ViscousMembraneEnergy::evaluate(const Eigen::VectorXd& x, Eigen::VectorXd* grad, Triplets* hess,

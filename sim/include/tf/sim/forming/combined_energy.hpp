@@ -23,10 +23,16 @@
 
 namespace tf::sim {
 
+// Both take the terms' springs when made (rest lengths and angles by reference; moduli, hinge
+// stiffnesses and each face's quadratic form as values): the solver makes them for one step
+// (combine_elastic_and_viscous_terms), in which the sheet does not change and they are
+// evaluated some ten times; made anew for every evaluation, the stiffnesses and quadratic forms
+// were about 6 % of a 2.5K pyramid's CPU time (docs/PERFORMANCE.md). A caller that changes the
+// sheet's rest shape, thickness or creep factors makes them again.
 class CombinedMembraneEnergy final : public EnergyTerm {
  public:
   // Both terms must be over the same sheet with the same Poisson ratio (tf::sim::Error
-  // otherwise). Keeps references to both: their current state is read at every evaluation.
+  // otherwise).
   CombinedMembraneEnergy(const MembraneEnergy& elastic, const ViscousMembraneEnergy& viscous);
   std::string_view name() const override { return "membrane + viscous membrane"; }
   double evaluate(const Eigen::VectorXd& x, Eigen::VectorXd* grad, Triplets* hess,
@@ -34,7 +40,7 @@ class CombinedMembraneEnergy final : public EnergyTerm {
 
  private:
   const MembraneEnergy& elastic_;
-  const ViscousMembraneEnergy& viscous_;
+  FaceSprings springs_[2];  // the elastic and the viscous term's
 };
 
 class CombinedBendingEnergy final : public EnergyTerm {
@@ -48,7 +54,7 @@ class CombinedBendingEnergy final : public EnergyTerm {
 
  private:
   const BendingEnergy& elastic_;
-  const ViscousBendingEnergy& viscous_;
+  HingeSprings springs_[2];  // the elastic and the viscous term's
 };
 
 // The terms with each elastic term and a viscous term of the same kind over the same sheet

@@ -8,6 +8,7 @@
 // 2 J^T Q J + 2 sum_k (Q s)_k d^2 s_k (J = ds/dx), exact and cheap.
 #include <Eigen/Core>
 #include <span>
+#include <vector>
 
 #include "tf/sim/forming/energy.hpp"
 #include "tf/sim/params.hpp"
@@ -33,7 +34,14 @@ double membrane_face_energy(const Eigen::Vector3d& x0, const Eigen::Vector3d& x1
 struct FaceSprings {
   const Eigen::Matrix<double, Eigen::Dynamic, 3>* rest_sq_len;  // per face; must outlive the evaluation
   Eigen::VectorXd modulus;  // per face, Y h / (1 - nu^2) times any factor (N/m)
+  // Per face, membrane_quadratic_form of its rest lengths and modulus, made once for many
+  // evaluations (with_quadratic_forms); empty: made at every evaluation.
+  std::vector<Eigen::Matrix3d> quadratic_form;
 };
+
+// The springs with every face's quadratic form made (in parallel): for a caller that evaluates
+// them many times while their rest lengths and moduli stay the same (one solver step).
+FaceSprings with_quadratic_forms(FaceSprings springs, double nu);
 
 // The elastic stretching term. Keeps references to the sheet (rest shape and thickness are
 // read at every evaluation, so plasticity and thickness updates are seen) and copies Y, nu.
