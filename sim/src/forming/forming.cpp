@@ -1,5 +1,8 @@
 // simulate_forming: relaxation, raise and vacuum (paper §3.2 "Simulation stages") on the
 // backward-Euler solver, with sticky contact against the rising mold and its base plate.
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+
 #include <Eigen/Geometry>
 #include <algorithm>
 #include <chrono>
@@ -70,15 +73,14 @@ std::vector<char> vacuum_activity(const Sheet& sheet, const Eigen::VectorXd& x, 
   const int nv = sheet.num_vertices();
   const Vertices normal = vertex_normals(unflatten(x), sheet.F);
   std::vector<char> active(nv, 1);
-  *inactive_free = 0;
-  for (int v = 0; v < nv; ++v) {
-    if (sheet.state[v] != VertexState::kFree) continue;
-    const Eigen::Vector3d origin = x.segment<3>(3 * v) - Eigen::Vector3d(0, 0, lift);
-    if (!contact.ray_hits(origin, -normal.row(v).transpose(), reach)) {
-      active[v] = 0;
-      ++*inactive_free;
+  tbb::parallel_for(tbb::blocked_range<int>(0, nv, 64), [&](const tbb::blocked_range<int>& range) {
+    for (int v = range.begin(); v != range.end(); ++v) {
+      if (sheet.state[v] != VertexState::kFree) continue;
+      const Eigen::Vector3d origin = x.segment<3>(3 * v) - Eigen::Vector3d(0, 0, lift);
+      active[v] = contact.ray_hits(origin, -normal.row(v).transpose(), reach);
     }
-  }
+  });
+  *inactive_free = static_cast<int>(std::count(active.begin(), active.end(), 0));
   return active;
 }
 
@@ -334,6 +336,7 @@ FormingResult simulate_forming(const Mesh& mold, const Params& params, const Sim
       const Eigen::VectorXd hv = vertex_thickness(sheet);
       const std::vector<VertexState> state_before = sheet.state;
       std::vector<int> newly_glued;
+      std::vector<ContactHit> hits(nv);
       const Eigen::VectorXd x_solved = x1;  // the first solve's end of step, before any gluing
       // A step whose gluing collapses or inverts a face (neighbours glued closer than the
       // admissible-step bound allows) is refused and redone shorter. Gluing at the projection
@@ -366,11 +369,18 @@ FormingResult simulate_forming(const Mesh& mold, const Params& params, const Sim
       for (int pass = 0;; ++pass) {
         int newly = 0;
         CpuLap query_cpu;
+        // The queries in parallel (Embree's are thread-safe), the gluing in vertex order.
+        tbb::parallel_for(tbb::blocked_range<int>(0, nv, 64), [&](const tbb::blocked_range<int>& range) {
+          for (int v = range.begin(); v != range.end(); ++v) {
+            hits[v] = ContactHit{};
+            if (sheet.state[v] != VertexState::kFree) continue;
+            const Eigen::Vector3d a = x.segment<3>(3 * v) - Eigen::Vector3d(0, 0, lift0);
+            const Eigen::Vector3d b = x1.segment<3>(3 * v) - Eigen::Vector3d(0, 0, lift1);
+            hits[v] = contact.first_contact(a, b, 0.5 * hv[v], options.glue_at_projection);
+          }
+        });
         for (int v = 0; v < nv; ++v) {
-          if (sheet.state[v] != VertexState::kFree) continue;
-          const Eigen::Vector3d a = x.segment<3>(3 * v) - Eigen::Vector3d(0, 0, lift0);
-          const Eigen::Vector3d b = x1.segment<3>(3 * v) - Eigen::Vector3d(0, 0, lift1);
-          const ContactHit hit = contact.first_contact(a, b, 0.5 * hv[v], options.glue_at_projection);
+          const ContactHit& hit = hits[v];
           if (!hit.hit) continue;
           sheet.state[v] = VertexState::kGlued;
           glued_at[v] = hit.point;

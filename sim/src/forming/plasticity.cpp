@@ -2,10 +2,17 @@
 // incompressible thickness (paper §3.2).
 #include "tf/sim/forming/plasticity.hpp"
 
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+
 #include <Eigen/Geometry>
+#include <algorithm>
 #include <cmath>
+#include <limits>
+#include <mutex>
 #include <sstream>
 #include <string>
+#include <vector>
 
 #include "tf/sim/forming/dihedral_angle.hpp"
 #include "tf/sim/error.hpp"
@@ -35,6 +42,30 @@ Mat3 flat_T(const Sheet& sheet, int f, Vec2 q[3]) {
 Vec3 current_sq_len(const Sheet& sheet, const Eigen::VectorXd& x, int f) {
   return squared_edge_lengths(x.segment<3>(3 * sheet.F(f, 0)), x.segment<3>(3 * sheet.F(f, 1)),
                               x.segment<3>(3 * sheet.F(f, 2)));
+}
+
+// body(i) for i in [0, n) in parallel (each element's update is independent); when some throw,
+// the error of the lowest i is rethrown, so the message is the same on any number of threads.
+template <class Body>
+void for_each_element(int n, const Body& body) {
+  std::mutex m;
+  int first = std::numeric_limits<int>::max();
+  std::string what;
+  tbb::parallel_for(tbb::blocked_range<int>(0, n, 256), [&](const tbb::blocked_range<int>& r) {
+    for (int i = r.begin(); i != r.end(); ++i) {
+      try {
+        body(i);
+      } catch (const Error& e) {
+        const std::lock_guard<std::mutex> lock(m);
+        if (i < first) {
+          first = i;
+          what = e.what();
+        }
+        return;  // a range stops at its first error, the lowest of the range
+      }
+    }
+  });
+  if (first != std::numeric_limits<int>::max()) throw Error(what);
 }
 
 void check_positions(const Sheet& sheet, const Eigen::VectorXd& x, const char* what) {
@@ -116,8 +147,9 @@ CreepStep creep_step(double creep_per_s, double dt, double hardening) {
 void rebuild_rest_pose(Sheet& sheet) {
   if (sheet.plastic_strain.rows() != sheet.num_faces()) sheet.plastic_strain.setZero(sheet.num_faces(), 3);
   sheet.rest_sq_len.resize(sheet.num_faces(), 3);
-  for (int f = 0; f < sheet.num_faces(); ++f)
+  for_each_element(sheet.num_faces(), [&](int f) {
     sheet.rest_sq_len.row(f) = rest_for_strain(sheet, f, sheet.plastic_strain.row(f).transpose()).transpose();
+  });
   sheet.modulus_factor.resize(0);
 }
 
@@ -131,10 +163,10 @@ int prepare_creep_step(Sheet& sheet, const Params& params, double dt) {
   // ((b - a) eps_k + a (1 + kappa) eps^p_k) / (kappa + b): weights b - a >= 0 on eps_k, a (1 + kappa)
   // on eps^p_k and kappa (1 - a) / (kappa + b) >= 0 on the flat sheet (strain 0), summing to 1. All
   // three are triangles (I + 2 eps positive definite, a convex condition), so it is one.
-  int creeping = 0;
+  std::vector<char> creeps(nf, 0);
   sheet.modulus_factor.setOnes(nf);
   if (sheet.rest_sq_len.rows() != nf) sheet.rest_sq_len.resize(nf, 3);
-  for (int f = 0; f < nf; ++f) {
+  for_each_element(nf, [&](int f) {
     const Vec3 ep = sheet.plastic_strain.row(f).transpose();
     Vec3 ref = ep;
     if (creeps_in_step(sheet, params, f)) {
@@ -142,10 +174,11 @@ int prepare_creep_step(Sheet& sheet, const Params& params, double dt) {
       const Vec3 y_k = eps_k - (1 + kappa) * ep;
       ref = (cs.modulus_factor * eps_k - cs.decay * y_k) / (kappa + cs.modulus_factor);
       sheet.modulus_factor[f] = cs.solve_modulus_factor;
-      ++creeping;
+      creeps[f] = 1;
     }
     sheet.rest_sq_len.row(f) = rest_for_strain(sheet, f, ref).transpose();
-  }
+  });
+  const int creeping = static_cast<int>(std::count(creeps.begin(), creeps.end(), 1));
   if (creeping == 0) sheet.modulus_factor.resize(0);
   return creeping;
 }
@@ -158,14 +191,17 @@ PlasticityReport update_plastic_strain(Sheet& sheet, const Eigen::VectorXd& x, c
   const double kappa = cs.hardening;
   const bool elastic_reading = params.yield_on_elastic_strain != 0;
   const double cy = params.yield_strain;
-  PlasticityReport report;
-  for (int f = 0; f < sheet.num_faces(); ++f) {
+  const int nf = sheet.num_faces();
+  // Per face, then reduced in face order: ||eps||, ||eps^e|| and whether it flowed.
+  Eigen::VectorXd strain_norm(nf), elastic_norm(nf);
+  std::vector<char> flowed(nf, 0);
+  for_each_element(nf, [&](int f) {
     const Vec3 eps = total_strain(sheet, x, f);
     const Vec3 ep = sheet.plastic_strain.row(f).transpose();
     const Vec3 ee = eps - ep;  // the elastic strain had nothing crept during the step
     const Vec3 y = overstress(eps, ep, kappa);  // likewise the overstress (y = ee without hardening)
-    report.max_strain_norm = std::max(report.max_strain_norm, strain_frobenius_norm(eps));
-    report.max_elastic_strain_norm = std::max(report.max_elastic_strain_norm, strain_frobenius_norm(ee));
+    strain_norm[f] = strain_frobenius_norm(eps);
+    elastic_norm[f] = strain_frobenius_norm(ee);
     bool flow = false;
     Vec3 y_new = y;
     if (creeps_in_step(sheet, params, f)) {
@@ -190,10 +226,16 @@ PlasticityReport update_plastic_strain(Sheet& sheet, const Eigen::VectorXd& x, c
     if (flow) {
       const Vec3 ee_new = (kappa * eps + y_new) / (1 + kappa);
       sheet.plastic_strain.row(f) = (eps - ee_new).transpose();
-      ++report.yielded_faces;
+      flowed[f] = 1;
     }
     sheet.step_start_strain.row(f) = eps.transpose();
+  });
+  PlasticityReport report;
+  if (nf > 0) {
+    report.max_strain_norm = std::max(report.max_strain_norm, strain_norm.maxCoeff());
+    report.max_elastic_strain_norm = std::max(report.max_elastic_strain_norm, elastic_norm.maxCoeff());
   }
+  report.yielded_faces = static_cast<int>(std::count(flowed.begin(), flowed.end(), 1));
   rebuild_rest_pose(sheet);
   return report;
 }
@@ -202,23 +244,23 @@ void update_rest_angles(Sheet& sheet, const Eigen::VectorXd& x) {
   check_positions(sheet, x, "rest angles");
   const int nh = static_cast<int>(sheet.hinges.size());
   sheet.rest_angle.resize(nh);
-  for (int e = 0; e < nh; ++e) {
+  for_each_element(nh, [&](int e) {
     const Hinge& h = sheet.hinges[e];
     sheet.rest_angle[e] = dihedral_angle(x.segment<3>(3 * h.v0), x.segment<3>(3 * h.v1), x.segment<3>(3 * h.v2),
                                          x.segment<3>(3 * h.v3));
-  }
+  });
 }
 
 void update_thickness(Sheet& sheet, const Eigen::VectorXd& x) {
   check_positions(sheet, x, "thickness");
   sheet.thickness.resize(sheet.num_faces());
-  for (int f = 0; f < sheet.num_faces(); ++f) {
+  for_each_element(sheet.num_faces(), [&](int f) {
     const double area = face_area(sheet.F, f, x);
     if (!(area > 0.0))
       throw Error("sheet face " + std::to_string(f) + " has collapsed to zero area; its thickness V / A is "
                   "undefined (the step that produced it should have been rejected)");
     sheet.thickness[f] = sheet.volume[f] / area;
-  }
+  });
 }
 
 PlasticityReport update_after_step(Sheet& sheet, const Eigen::VectorXd& x, const Params& params, double dt) {
