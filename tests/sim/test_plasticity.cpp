@@ -13,6 +13,7 @@
 #include "tf/sim/forming/bending_energy.hpp"
 #include "tf/sim/error.hpp"
 #include "tf/sim/forming/green_strain.hpp"
+#include "tf/sim/forming/sheet_mesh.hpp"
 #include "tf/sim/forming/membrane_energy.hpp"
 #include "tf/sim/forming/plasticity.hpp"
 
@@ -533,6 +534,34 @@ TEST(Plasticity, ThicknessFollowsTheAreaChangeOfAKnownDeformation) {
   Eigen::VectorXd collapsed = x;
   for (int c = 0; c < 3; ++c) collapsed.segment<3>(3 * s.F(0, c)) = x.segment<3>(3 * s.F(0, 0));
   EXPECT_THROW(update_thickness(s, collapsed), Error);
+}
+
+// The per-face updates run in parallel (for_each_element in plasticity.cpp); with several faces
+// collapsed in different parts of the loop, the error must name the lowest one on every run, as
+// a serial loop would, not whichever thread failed first.
+TEST(Plasticity, ACollapsedFaceIsReportedAsTheLowestOneOnEveryRun) {
+  Sheet s = grid_sheet(24, 24, 0.01, 1e-3);
+  ASSERT_GT(s.num_faces(), 1000);  // several of the loop's 256-face ranges
+  const Eigen::VectorXd x = flatten(s.X_flat);
+  Eigen::VectorXd collapsed = x;
+  const int faces[3] = {s.num_faces() - 5, 517, 9};
+  for (int f : faces)
+    for (int c = 0; c < 3; ++c) collapsed.segment<3>(3 * s.F(f, c)) = x.segment<3>(3 * s.F(f, 0));
+  // Faces sharing those corners collapse or not; the lowest collapsed face is found serially.
+  int lowest = -1;
+  for (int f = 0; f < s.num_faces() && lowest < 0; ++f)
+    if (!(face_area(s.F, f, collapsed) > 0.0)) lowest = f;
+  ASSERT_GE(lowest, 0);
+  ASSERT_LE(lowest, 9);
+  for (int run = 0; run < 20; ++run) {
+    try {
+      update_thickness(s, collapsed);
+      ADD_FAILURE() << "no error for collapsed faces";
+    } catch (const Error& e) {
+      EXPECT_NE(std::string(e.what()).find("sheet face " + std::to_string(lowest) + " "), std::string::npos)
+          << e.what();
+    }
+  }
 }
 
 TEST(Plasticity, UpdateAfterStepSetsRestAnglesToTheCurrentShape) {
