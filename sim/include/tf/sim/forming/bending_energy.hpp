@@ -51,8 +51,9 @@ enum class HingePsd {
   kGaussNewton,
 };
 inline constexpr HingePsd kDefaultHingePsd = HingePsd::kEigenClamp;
-// About 80 % of the pyramid's hinges pass this test at every fresh Hessian (the sheet is flat or
-// bent at its rest angles almost everywhere): fresh Hessians' CPU time 0.62 -> 0.27 s at 2.5K
+// About 98 % of the 10K pyramid's hinge blocks pass this test (the first 500,000 of its fresh
+// Hessians', counted in a scratch build; the sheet is flat or bent at its rest angles almost
+// everywhere): fresh Hessians' CPU time 0.62 -> 0.27 s at 2.5K
 // triangles, 2.85 -> 1.40 s at 10K, the same Newton iterations; the formed sheet the same to
 // 3e-6 mm at 2.5K; at 10K to 0.003 mm at the 99th percentile and 0.11 mm at one vertex (a glue
 // point that moved within the 1 um tolerance, amplified by sticky contact; docs/PERFORMANCE.md).
