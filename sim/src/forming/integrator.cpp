@@ -541,9 +541,10 @@ StepResult BackwardEulerSolver::step(const Eigen::VectorXd& x_k, const Eigen::Ve
     // factorised matrix, with the now fixed rows' right-hand side zero, gives a descent direction
     // for the free ones (its inverse is positive definite), close to Newton's while the mass term
     // dominates (the vacuum's steps of ~10 us, where every step and contact re-solve had fixed
-    // vertices and so took a fresh Hessian).
+    // vertices and so took a fresh Hessian). The factorised free set itself is within its rows,
+    // so that one test covers both.
     bool stale = settings_.reuse_factorization && !force_fresh && factor_valid_ &&
-                 (factor_red_ == red || (settings_.reuse_across_fixing && within_factor_rows(red)));
+                 (settings_.reuse_across_fixing ? within_factor_rows(red) : factor_red_ == red);
     force_fresh = false;
     auto t0 = Clock::now();
     Eigen::VectorXd gr(m);
