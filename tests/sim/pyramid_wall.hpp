@@ -47,10 +47,8 @@ inline SimulationOptions scaled_steps(int triangles, double scale) {
 // 5 mm patch of them: the least area-weighted mean h/h0 over the wall faces within 5 mm of a wall
 // face's centroid (a wall thickness a gauge could read, where the single face carries the
 // lattice's scatter).
-inline WallThickness pyramid_wall(const SimulationOptions& o, double hardening = 0) {
-  const double base = 0.06, height = 0.03, h0 = 1e-3;
-  Params p = small_machine();
-  p.plastic_hardening_ratio = hardening;
+inline WallThickness pyramid_wall(const SimulationOptions& o, const Params& p) {
+  const double base = 0.06, height = 0.03, h0 = p.sheet_thickness_mm * 1e-3;
   const FormingResult r = simulate_forming(make_pyramid_mold(base, height), p, o);
   EXPECT_TRUE(r.completed) << r.termination;
   const int bins = 3;
@@ -85,6 +83,12 @@ inline WallThickness pyramid_wall(const SimulationOptions& o, double hardening =
     t.thinnest_patch = std::min(t.thinnest_patch, volume / area);
   }
   return t;
+}
+
+inline WallThickness pyramid_wall(const SimulationOptions& o, double hardening = 0) {
+  Params p = small_machine();
+  p.plastic_hardening_ratio = hardening;
+  return pyramid_wall(o, p);
 }
 
 }  // namespace tf::sim::test

@@ -53,10 +53,14 @@ TEST(FormingHardeningStep, PyramidThinnestPatchWithHardeningAgreesAcrossThreeTim
 }
 
 // The study behind the figures above (about 1 min): TRI (triangles, default 1200), KAPPA (default
-// 1), SCALES (default "4 2 1 0.5 0.25"); run with --gtest_also_run_disabled_tests.
+// 1), SCALES (default "4 2 1 0.5 0.25"), YIELD_ON_ELASTIC (Params::yield_on_elastic_strain,
+// default 0); run with --gtest_also_run_disabled_tests.
 TEST(FormingHardeningStep, DISABLED_StepStudy) {
   const int n = std::atoi(std::getenv("TRI") ? std::getenv("TRI") : "1200");
   const double kappa = std::atof(std::getenv("KAPPA") ? std::getenv("KAPPA") : "1");
+  Params p = test::small_machine();
+  p.plastic_hardening_ratio = kappa;
+  p.yield_on_elastic_strain = std::atof(std::getenv("YIELD_ON_ELASTIC") ? std::getenv("YIELD_ON_ELASTIC") : "0");
   std::vector<double> scales;
   for (const char* q = std::getenv("SCALES") ? std::getenv("SCALES") : "4 2 1 0.5 0.25"; *q;) {
     char* e;
@@ -66,10 +70,10 @@ TEST(FormingHardeningStep, DISABLED_StepStudy) {
   }
   for (double s : scales) {
     const auto t0 = std::chrono::steady_clock::now();
-    const test::WallThickness w = test::pyramid_wall(test::scaled_steps(n, s), kappa);
+    const test::WallThickness w = test::pyramid_wall(test::scaled_steps(n, s), p);
     const double sec = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    std::printf("%d triangles, hardening %.2f, %.2fx steps: patch %.4f, face %.4f, thinnest band %.4f (%.1f s); "
-                "accepted steps per phase", n, kappa, s, w.thinnest_patch, w.thinnest_face, w.thinnest_band, sec);
+    std::printf("%d triangles, hardening %.2f, yield on elastic %g, %.2fx steps: patch %.4f, face %.4f, thinnest band %.4f (%.1f s); "
+                "accepted steps per phase", n, kappa, p.yield_on_elastic_strain, s, w.thinnest_patch, w.thinnest_face, w.thinnest_band, sec);
     for (int k : w.steps) std::printf(" %d", k);
     std::printf("\n");
     std::fflush(stdout);
