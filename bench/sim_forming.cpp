@@ -85,7 +85,8 @@ int main(int argc, char** argv) {
   double barrier_onset = defaults.compression_barrier_onset;
   bool timeline = false;
   app.add_flag("--timeline", timeline,
-               "print every accepted step of the last run: phase, t, dt, free vertices, and the wall time since the "
+               "print every accepted step of the last run: phase, t, dt, free vertices, and the wall time, Newton "
+               "iterations and fresh Hessians since the "
                "previous accepted step (refused and redone attempts included)");
   app.add_option("--compression-barrier-onset", barrier_onset,
                  "thickness (in h0) above which the compression barrier acts (0: no barrier)");
@@ -117,11 +118,14 @@ int main(int argc, char** argv) {
       const auto t0 = std::chrono::steady_clock::now();
       auto t_prev = t0;
       if (timeline && r + 1 == repeats)
-        o.step_observer = [&t_prev](const tf::sim::FormingStep& s) {
+        o.step_observer = [&t_prev, newton = 0, fresh = 0](const tf::sim::FormingStep& s) mutable {
           const auto now = std::chrono::steady_clock::now();
-          std::printf("  step %-10s t %.6f s  dt %.3e s  free %6d  wall %7.1f ms\n", s.phase, s.t_s, s.dt_s,
-                      s.free_vertices, 1e3 * std::chrono::duration<double>(now - t_prev).count());
+          std::printf("  step %-10s t %.6f s  dt %.3e s  free %6d  wall %7.1f ms  Newton %3d  fresh %2d\n", s.phase,
+                      s.t_s, s.dt_s, s.free_vertices, 1e3 * std::chrono::duration<double>(now - t_prev).count(),
+                      s.newton_iterations - newton, s.fresh_hessians - fresh);
           t_prev = now;
+          newton = s.newton_iterations;
+          fresh = s.fresh_hessians;
           return false;
         };
       last = tf::sim::simulate_forming(mold, tf::sim::Params{}, o);

@@ -41,6 +41,17 @@ TEST(FormingPyramid, CompletesOnTheMoldInItsFileCoordinatesAndIsSymmetric) {
   const Mesh mold = pyramid(0.06, 0.03, shift);
   SimulationOptions o;
   o.target_triangles = 600;
+  // The step observer's running counts (a trace's cost per step): never falling, and the last
+  // step's equal to the run's totals.
+  int last_newton = 0, last_fresh = 0, observed = 0;
+  o.step_observer = [&](const FormingStep& s) {
+    EXPECT_GE(s.newton_iterations, last_newton + 1) << "step " << observed;  // every step solves
+    EXPECT_GE(s.fresh_hessians, last_fresh) << "step " << observed;
+    last_newton = s.newton_iterations;
+    last_fresh = s.fresh_hessians;
+    ++observed;
+    return false;
+  };
   // Progress: per phase in [0, 1] and never falling; the vacuum, which ends when all has glued
   // (well before vacuum_max_time_s), reaches 1 with the last vertex glued.
   std::map<std::string, std::vector<double>> progress;
@@ -62,6 +73,12 @@ TEST(FormingPyramid, CompletesOnTheMoldInItsFileCoordinatesAndIsSymmetric) {
     EXPECT_NEAR(f.back(), 1.0, 1e-9) << phase;
   }
   ASSERT_EQ(r.phases.size(), 3u);
+  int newton = 0, steps = 0;
+  for (const PhaseReport& ph : r.phases) newton += ph.newton_iterations, steps += ph.steps;
+  EXPECT_EQ(observed, steps);
+  EXPECT_EQ(last_newton, newton);
+  EXPECT_EQ(last_fresh, r.timings.fresh_hessians);
+  EXPECT_GT(last_fresh, 0);
   EXPECT_NEAR(r.phases[0].simulated_time_s, 0.2, 1e-9);
   EXPECT_NEAR(r.phases[1].simulated_time_s, 0.06 / 0.1, 1e-9);  // chamber depth at 0.1 m/s
   // Every glued vertex lies on the offset surface of the mold or of the plate (z = base),

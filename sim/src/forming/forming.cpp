@@ -206,6 +206,7 @@ FormingResult simulate_forming(const Mesh& mold, const Params& params, const Sim
   // equilibrium under gravity, which backward Euler reaches at any step size; growing from 1 ms
   // cost the 10K pyramid 0.5 s and left its formed sheet the same to 1e-6 mm (issue 9, Dec 21).
   double dt_carry = std::numeric_limits<double>::infinity();
+  int newton_before_phase = 0;  // the earlier phases' Newton iterations, for FormingStep
   for (const Phase& ph : phases) {
     if (stopped) break;
     PhaseReport rep;
@@ -454,7 +455,8 @@ FormingResult simulate_forming(const Mesh& mold, const Params& params, const Sim
       dt_carry = ctl.dt;
       const int nfree = count_free();
       const FormingStep step{ph.name, t, dt, mold_lift(t), x, sheet.thickness, sheet.state,
-                             &res.F, &res.flat_mm, placed.translation, nfree};
+                             &res.F, &res.flat_mm, placed.translation, nfree,
+                             newton_before_phase + rep.newton_iterations, solver.timings().fresh_hessians};
       // The vacuum ends when every free vertex has glued, long before vacuum_max_time_s (the
       // pyramid: under 1 ms of 5 s), so its progress is the larger of the time and the share
       // glued of the vertices free when it began.
@@ -472,6 +474,7 @@ FormingResult simulate_forming(const Mesh& mold, const Params& params, const Sim
     }
     rep.simulated_time_s = t - t_start;
     rep.wall_time_s = since(pw0);
+    newton_before_phase += rep.newton_iterations;
     res.phases.push_back(rep);
   }
 

@@ -32,6 +32,9 @@ struct FormingStep {
   const Eigen::Matrix<double, Eigen::Dynamic, 2>* flat_mm = nullptr;  // as FormingResult::flat_mm
   Eigen::Vector3d mold_to_sim{0, 0, 0};                              // as FormingResult::mold_to_sim
   int free_vertices = 0;
+  // The run's work so far, refused and redone attempts included (a trace's cost per step).
+  int newton_iterations = 0;
+  int fresh_hessians = 0;
   Eigen::Vector3d in_mold_frame_m(int v) const {
     return x.segment<3>(3 * v) - Eigen::Vector3d(0, 0, mold_lift_m) - mold_to_sim;
   }
