@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <limits>
 #include <map>
 
 #include "spring_terms.hpp"
@@ -243,6 +244,36 @@ TEST(Integrator, FailedNewtonHalvesTheStep) {
   EXPECT_LT(ctl.dt, 0.5);
   StepSizeController tiny{1e-6, 1e-6, 1};
   EXPECT_FALSE(tiny.rejected());  // cannot go below dt_min
+}
+
+// A term that is infinite where every vertex is: a state a step cannot start from.
+class InfiniteTerm : public EnergyTerm {
+ public:
+  std::string_view name() const override { return "collapsed faces"; }
+  double evaluate(const Eigen::VectorXd&, Eigen::VectorXd*, Triplets*, bool) const override {
+    return std::numeric_limits<double>::infinity();
+  }
+};
+
+TEST(Integrator, AStateWhosePotentialIsNotFiniteIsRefusedNamingTheTerm) {
+  SpringSheet s = small_sheet(200);
+  const SpringTerm springs = SpringTerm::from_mesh(s.sheet.F, s.sheet.X_flat, 50);
+  const InfiniteTerm broken;
+  BackwardEulerSolver solver(per_coordinate(s.mass), NewtonSettings{});
+  Eigen::VectorXd v = Eigen::VectorXd::Zero(s.x0.size()), x1;
+  const StepResult r = solver.step(s.x0, v, s.x0, s.fixed, 1e-3, {&springs, &broken}, &x1);
+  EXPECT_FALSE(r.converged);
+  EXPECT_EQ(r.failure, "the incremental potential is not finite at the initial guess (collapsed faces)");
+  // A NaN position breaks the springs: they are named, and the finite term is not.
+  Eigen::VectorXd x_nan = s.x0;
+  for (int i = 0; i < x_nan.size(); i += 3)
+    if (!s.fixed[i / 3]) {
+      x_nan[i] = std::numeric_limits<double>::quiet_NaN();
+      break;
+    }
+  const StepResult r2 = solver.step(x_nan, v, x_nan, s.fixed, 1e-3, {&springs}, &x1);
+  EXPECT_FALSE(r2.converged);
+  EXPECT_NE(r2.failure.find("(springs)"), std::string::npos) << r2.failure;
 }
 
 TEST(SheetMesh, NearEquilateralLatticeWithClampedBorder) {

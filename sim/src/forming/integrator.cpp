@@ -506,7 +506,13 @@ StepResult BackwardEulerSolver::step(const Eigen::VectorXd& x_k, const Eigen::Ve
   cpu.lap(&timings_.cpu_setup_s);
   double P = r.potential_start;
   if (!std::isfinite(P)) {
-    r.failure = "the incremental potential is not finite at the initial guess";
+    // Name the terms that are not finite there (a collapsed face, a NaN position): the message
+    // then says which energy the state broke, not only that it broke.
+    std::string broken;
+    for (const EnergyTerm* t : terms)
+      if (!std::isfinite(t->evaluate(x, nullptr, nullptr, false))) broken += (broken.empty() ? "" : ", ") + std::string(t->name());
+    r.failure = "the incremental potential is not finite at the initial guess" +
+                (broken.empty() ? std::string(" (its inertia term)") : " (" + broken + ")");
     return r;
   }
   if (m == 0) {  // nothing free: the prescribed positions are the step
