@@ -48,6 +48,34 @@ TEST(Contact, SheetLoweredOntoAPlateGluesAtTheOffsetHeightAndNothingInside) {
   EXPECT_EQ(glued, 121);
 }
 
+TEST(Contact, ChamberWallsCatchAVertexAtTheirPlaneWithoutTheThicknessOffset) {
+  // The plate [-50, 50] mm square with its chamber walls, no mold; a 1 mm sheet (offset 0.5 mm).
+  const Vertices V(0, 3);
+  const Faces F(0, 3);
+  const MoldContact c(V, F, Eigen::Vector2d(-0.05, -0.05), Eigen::Vector2d(0.05, 0.05), true);
+  const double offset = 0.5e-3;
+  // The sheet's first free ring next to the clamp edge (x = 50 mm), 0.3 mm inside, high above
+  // the plate, sagging 0.1 mm: it touches nothing (with the wall's offset it glued here).
+  for (double inside : {0.3e-3, 0.05e-3}) {
+    const Eigen::Vector3d a(0.05 - inside, 0.01, 0.03), b = a - Eigen::Vector3d(0, 0, 1e-4);
+    EXPECT_FALSE(c.first_contact(a, b, offset).hit) << inside;
+    EXPECT_FALSE(c.first_contact(a, b, offset, false).hit) << inside;
+    EXPECT_TRUE(std::isinf(c.distance(b, 1e-3))) << "the walls are not a surface of distance()";
+  }
+  // A vertex that crosses the wall's plane sticks on it, at the plane, with either glue point.
+  for (bool project : {true, false}) {
+    const ContactHit h = c.first_contact({0.049, 0.01, 0.03}, {0.052, 0.01, 0.029}, offset, project);
+    ASSERT_TRUE(h.hit) << project;
+    EXPECT_NEAR(h.point.x(), 0.05, 1e-7) << project;
+    EXPECT_FALSE(h.on_plate);
+  }
+  // The plate keeps its offset next to a wall: lowered onto it 0.3 mm from the wall.
+  const ContactHit p = c.first_contact({0.0497, 0.01, 0.002}, {0.0497, 0.01, -0.001}, offset);
+  ASSERT_TRUE(p.hit);
+  EXPECT_TRUE(p.on_plate);
+  EXPECT_NEAR(p.point.z(), offset, 1e-7);
+}
+
 TEST(Contact, FastMotionDoesNotTunnelThroughAThinWall) {
   // A 0.2 mm thick wall, a point crossing it at 50 mm per step.
   Vertices V;

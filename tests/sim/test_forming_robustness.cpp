@@ -119,10 +119,11 @@ TEST(MoldContactRay, FindsWhichSideOfTheSheetTheMoldIsOn) {
   EXPECT_TRUE(c.ray_hits(beside, {1, 0, -0.2}, 1.0));       // down onto the plate at x = 80 mm
   EXPECT_FALSE(c.ray_hits(beside, {1, 0, -0.05}, 1.0));     // the plate only at x = 230 mm: the wall first
   EXPECT_FALSE(c.ray_hits(beside, {0, 0, 0}, 1.0));         // no direction
-  // The walls hold the sheet in the box: a vertex driven through one sticks to it.
+  // The walls hold the sheet in the box: a vertex driven through one sticks to it, at the
+  // wall's plane (the walls take no thickness offset, contact.hpp).
   const ContactHit h = c.first_contact({0.09, 0, 0.05}, {0.13, 0, 0.05}, 5e-4);
   ASSERT_TRUE(h.hit);
-  EXPECT_NEAR(h.point.x(), 0.1 - 5e-4, 1e-6);
+  EXPECT_NEAR(h.point.x(), 0.1, 1e-6);
   EXPECT_FALSE(h.on_plate);
 }
 

@@ -77,11 +77,13 @@ struct MoldContact::Impl {
     Eigen::Vector3d closest{0, 0, 0};
     unsigned geom = RTC_INVALID_GEOMETRY_ID;
     unsigned prim = RTC_INVALID_GEOMETRY_ID;
+    unsigned skip_geom = RTC_INVALID_GEOMETRY_ID;  // never this geometry (invalid: none)
   };
 
   static bool point_query(RTCPointQueryFunctionArguments* args) {
     auto* st = static_cast<QueryState*>(args->userPtr);
     if (st->only_geom != RTC_INVALID_GEOMETRY_ID && args->geomID != st->only_geom) return false;
+    if (st->skip_geom != RTC_INVALID_GEOMETRY_ID && args->geomID == st->skip_geom) return false;
     const Vertices& Vg = st->impl->V[args->geomID];
     const Faces& Fg = st->impl->F[args->geomID];
     const unsigned f = args->primID;
@@ -161,6 +163,7 @@ double MoldContact::distance(const Eigen::Vector3d& p, double max_distance, Eige
   RTCPointQueryContext ctx;
   rtcInitPointQueryContext(&ctx);
   Impl::QueryState st{impl_.get(), p};
+  st.skip_geom = impl_->wall_geom;  // the mold and the plate: the walls have no offset (first_contact)
   rtcPointQuery(impl_->scene, &q, &ctx, &Impl::point_query, &st);
   if (!(st.best <= max_distance)) return std::numeric_limits<double>::infinity();
   if (closest) *closest = st.closest;
@@ -232,9 +235,12 @@ ContactHit MoldContact::first_contact(const Eigen::Vector3d& a, const Eigen::Vec
     RTCRayHit rh = detail::embree_ray(a, dir, 0, len + offset / kMinCos);
     rtcIntersect1(impl_->scene, &ctx, &rh);
     if (rh.hit.geomID != RTC_INVALID_GEOMETRY_ID) {
+      // A chamber wall is met at its plane: the sheet's thickness lies along it, not towards
+      // it (contact.hpp).
+      const double off = rh.hit.geomID == impl_->wall_geom ? 0.0 : offset;
       Eigen::Vector3d n(rh.hit.Ng_x, rh.hit.Ng_y, rh.hit.Ng_z);
       const double c = std::max(kMinCos, std::abs(n.normalized().dot(dir)));
-      const double s = std::max(0.0, static_cast<double>(rh.ray.tfar) - offset / c);
+      const double s = std::max(0.0, static_cast<double>(rh.ray.tfar) - off / c);
       if (s <= len) {
         h.hit = true;
         h.fraction = s / len;
@@ -246,7 +252,7 @@ ContactHit MoldContact::first_contact(const Eigen::Vector3d& a, const Eigen::Vec
           // path's own crossing put neighbours closer than their spacing wherever paths
           // converge (creases, oblique walls) and crushed the faces between them (issue 9).
           Eigen::Vector3d q, nq;
-          if (project_onto(rh.hit.geomID, rh.hit.primID, b, a, &q, &nq)) h.point = q + offset * nq;
+          if (project_onto(rh.hit.geomID, rh.hit.primID, b, a, &q, &nq)) h.point = q + off * nq;
         }
         return h;
       }

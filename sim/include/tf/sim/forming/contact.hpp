@@ -27,7 +27,14 @@ class MoldContact {
   // chamber_walls: the vacuum box's four vertical walls stand on the plate's edges (the
   // platform fills the box). They are vertical and tall, so they are the same surfaces in
   // the rising mold's frame as in the machine's; a sheet vertex that reaches one sticks to
-  // it, and no part of the sheet can leave the box except through its open top.
+  // it, and no part of the sheet can leave the box except through its open top. A wall
+  // catches a vertex where its path crosses the wall's plane, with no thickness offset: the
+  // walls stand under the clamp frame's inner edge, where the free sheet begins, and the
+  // sheet's thickness there lies along the wall, not towards it. With the offset, a lattice
+  // whose first free ring lay within h/2 of the clamp edge glued that ring to the walls at
+  // rest, each face squeezed by the push out to the offset, refused down to the smallest step
+  // (issue 9: the small machine at 28800 triangles, its first ring 0.47 mm from the edge with
+  // a 1 mm sheet, then stopped in the vacuum).
   MoldContact(const Vertices& mold_V, const Faces& mold_F, const Eigen::Vector2d& plate_min,
               const Eigen::Vector2d& plate_max, bool chamber_walls = false);
   ~MoldContact();
@@ -47,8 +54,8 @@ class MoldContact {
   // is on.
   bool ray_hits(const Eigen::Vector3d& origin, const Eigen::Vector3d& direction, double max_distance) const;
 
-  // Distance from p to the nearest mold or plate triangle, searched within max_distance
-  // (returns +inf beyond); *closest set when found.
+  // Distance from p to the nearest mold or plate triangle (not a chamber wall), searched
+  // within max_distance (returns +inf beyond); *closest set when found.
   double distance(const Eigen::Vector3d& p, double max_distance, Eigen::Vector3d* closest = nullptr,
                   bool* on_plate = nullptr) const;
 
