@@ -2,16 +2,64 @@
 // draws the free sheet onto the platen; nothing presses it thicker than it started.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <string>
 
 #include "tf/sim/forming/forming.hpp"
+#include "tf/sim/forming/sheet_mesh.hpp"
 #include "tf/sim/mold/example_molds.hpp"
 #include "small_machine.hpp"
 
 namespace tf::sim {
 namespace {
 
+
+// The free sheet's nearest vertex to the clamp frame's inner edge (m) in the lattice of
+// `triangles` triangles.
+double first_free_ring_m(const Params& p, int triangles) {
+  const Sheet sheet = make_sheet(p, triangles);
+  const double hx = 0.5e-3 * (p.sheet_width_mm - 2 * p.clamp_overlap_mm), hy = 0.5e-3 * (p.sheet_length_mm - 2 * p.clamp_overlap_mm);
+  double d = 1e9;
+  for (int v = 0; v < sheet.num_vertices(); ++v)
+    if (sheet.state[v] == VertexState::kFree)
+      d = std::min({d, hx - std::abs(sheet.X_flat(v, 0)), hy - std::abs(sheet.X_flat(v, 1))});
+  return d;
+}
+
+TEST(FormingClamp, AFreeRingCloserToTheFrameThanHalfTheThicknessRelaxesWithoutTouchingTheWalls) {
+  // A lattice whose first free ring lies within h/2 of the frame's inner edge, where the
+  // chamber walls stand: the relaxation (the sheet at rest, far above the mold) touches
+  // nothing and takes its one step. Before the walls lost their thickness offset (contact.hpp)
+  // that ring glued to the walls at t = 0 and the step was refused down to the smallest one.
+  // Half the small machine (a 60 x 65 mm sheet, a 40 x 45 mm window), where lattices of a few
+  // thousand triangles come that close (the small machine's first comes at 28800 triangles).
+  Params p = test::small_machine();
+  p.sheet_width_mm = 60;
+  p.sheet_length_mm = 65;
+  p.chamber_depth_mm = 30;
+  int triangles = 0;
+  double ring = 0;
+  for (int n = 1000; n <= 8000 && !triangles; n += 100) {
+    ring = first_free_ring_m(p, n);
+    if (ring > 0 && ring < 0.4e-3 * p.sheet_thickness_mm) triangles = n;  // well within h/2
+  }
+  ASSERT_GT(triangles, 0) << "no lattice from 1000 to 8000 triangles puts a free vertex within h/2 of the frame";
+  std::printf("%d triangles: the first free ring %.3f mm from the frame's inner edge\n", triangles, ring * 1e3);
+  SimulationOptions o;
+  o.target_triangles = triangles;
+  o.step_observer = [](const FormingStep& s) { return std::string(s.phase) != "relaxation"; };
+  const FormingResult r = simulate_forming(make_pyramid_mold(0.03, 0.015), p, o);
+  ASSERT_GE(r.phases.size(), 1u);
+  EXPECT_EQ(r.phases[0].steps, static_cast<int>(std::ceil(p.relaxation_time_s / o.max_step_relaxation_s - 1e-9)));
+  EXPECT_EQ(r.timings.rejected_steps, 0);
+  EXPECT_EQ(r.timings.collapse_refusals, 0);
+  int glued = 0;
+  for (VertexState st : r.state) glued += st == VertexState::kGlued;
+  // The observer stopped the run after the raise's first step, long before the mold arrives.
+  EXPECT_EQ(glued, 0);
+}
 
 struct FrameBand {
   double max_h_mm = 0;   // thickest face with a clamped corner
