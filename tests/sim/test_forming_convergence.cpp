@@ -166,6 +166,25 @@ TEST(FormingConvergence, PyramidThinnestWallOfThePapersCreepLawHasNoMeshLimit) {
   EXPECT_LT(s.band_d2, s.band_d1);
 }
 
+TEST(FormingConvergence, PyramidThinnestWallOfTheElasticStrainReadingHasNoMeshLimitEither) {
+  // The yield test's other reading (Params::yield_on_elastic_strain = 1, Mueller and Gross's:
+  // the flow stops at the yield surface, so a yielded face keeps the yield stress) is no cure:
+  // it starts thicker and localises the same way. Measured (Dec 21, sixth session): face 0.5315 /
+  // 0.3566 / 0.2843, patch 0.5719 / 0.3912 / 0.3846 at 1200 / 2400 / 4800 triangles (9600:
+  // 0.1147, 0.3392; 19200: 0.1462, 0.2704). Margins far above the lattice's scatter (0.02-0.04).
+  std::vector<WallThickness> runs;
+  for (int n : {1200, 2400, 4800}) {
+    Params p = test::small_machine();
+    p.yield_on_elastic_strain = 1;
+    runs.push_back(pyramid_wall(scaled_steps(n, 1.0), p));
+    std::printf("elastic reading, %d triangles: thinnest 5 mm patch h/h0 %.4f, thinnest face %.4f\n", n,
+                runs.back().thinnest_patch, runs.back().thinnest_face);
+  }
+  EXPECT_LT(runs[1].thinnest_face, runs[0].thinnest_face - 0.05);
+  EXPECT_LT(runs[2].thinnest_face, runs[1].thinnest_face - 0.03);
+  EXPECT_LT(runs[2].thinnest_patch, runs[0].thinnest_patch - 0.1);
+}
+
 TEST(FormingConvergence, PyramidThinnestWallThinsInTheRaiseNearTheApexNotInTheBaseCorner) {
   // The trace behind the analysis above (SimulationOptions::step_observer), at 1200 triangles: the
   // thinnest glued wall face lies in the upper half of the wall, its thickness at the end of the
