@@ -15,16 +15,21 @@
 namespace tf::sim {
 namespace {
 
+// How far a point of the flat sheet (mm, sheet centre at the origin) lies inside the clamp
+// frame's inner edge, where the free sheet begins and the chamber walls stand (mm).
+double inside_frame_edge_mm(const Params& p, double x_mm, double y_mm) {
+  return std::min(0.5 * (p.sheet_width_mm - 2 * p.clamp_overlap_mm) - std::abs(x_mm),
+                  0.5 * (p.sheet_length_mm - 2 * p.clamp_overlap_mm) - std::abs(y_mm));
+}
 
-// The free sheet's nearest vertex to the clamp frame's inner edge (m) in the lattice of
+// The free sheet's nearest vertex to the clamp frame's inner edge (mm) in the lattice of
 // `triangles` triangles.
-double first_free_ring_m(const Params& p, int triangles) {
+double first_free_ring_mm(const Params& p, int triangles) {
   const Sheet sheet = make_sheet(p, triangles);
-  const double hx = 0.5e-3 * (p.sheet_width_mm - 2 * p.clamp_overlap_mm), hy = 0.5e-3 * (p.sheet_length_mm - 2 * p.clamp_overlap_mm);
   double d = 1e9;
   for (int v = 0; v < sheet.num_vertices(); ++v)
     if (sheet.state[v] == VertexState::kFree)
-      d = std::min({d, hx - std::abs(sheet.X_flat(v, 0)), hy - std::abs(sheet.X_flat(v, 1))});
+      d = std::min(d, inside_frame_edge_mm(p, 1e3 * sheet.X_flat(v, 0), 1e3 * sheet.X_flat(v, 1)));
   return d;
 }
 
@@ -42,11 +47,11 @@ TEST(FormingClamp, AFreeRingCloserToTheFrameThanHalfTheThicknessRelaxesWithoutTo
   int triangles = 0;
   double ring = 0;
   for (int n = 1000; n <= 8000 && !triangles; n += 100) {
-    ring = first_free_ring_m(p, n);
-    if (ring > 0 && ring < 0.4e-3 * p.sheet_thickness_mm) triangles = n;  // well within h/2
+    ring = first_free_ring_mm(p, n);
+    if (ring > 0 && ring < 0.4 * p.sheet_thickness_mm) triangles = n;  // well within h/2
   }
   ASSERT_GT(triangles, 0) << "no lattice from 1000 to 8000 triangles puts a free vertex within h/2 of the frame";
-  std::printf("%d triangles: the first free ring %.3f mm from the frame's inner edge\n", triangles, ring * 1e3);
+  std::printf("%d triangles: the first free ring %.3f mm from the frame's inner edge\n", triangles, ring);
   SimulationOptions o;
   o.target_triangles = triangles;
   o.step_observer = [](const FormingStep& s) { return std::string(s.phase) != "relaxation"; };
@@ -73,7 +78,6 @@ FrameBand frame_band(double final_height_mm, int triangles) {
   o.target_triangles = triangles;
   const FormingResult r = simulate_forming(make_pyramid_mold(0.06, 0.03), p, o);
   EXPECT_TRUE(r.completed) << r.termination;
-  const double hx = 0.5 * (p.sheet_width_mm - 2 * p.clamp_overlap_mm), hy = 0.5 * (p.sheet_length_mm - 2 * p.clamp_overlap_mm);
   FrameBand b;
   for (int f = 0; f < r.F.rows(); ++f) {
     bool clamped = false;
@@ -81,7 +85,7 @@ FrameBand frame_band(double final_height_mm, int triangles) {
     for (int k = 0; k < 3; ++k) {
       const int v = r.F(f, k);
       clamped |= r.state[v] == VertexState::kClamped;
-      edge_dist = std::min({edge_dist, hx - std::abs(r.flat_mm(v, 0)), hy - std::abs(r.flat_mm(v, 1))});
+      edge_dist = std::min(edge_dist, inside_frame_edge_mm(p, r.flat_mm(v, 0), r.flat_mm(v, 1)));
     }
     const double h = r.thickness_m[f] * 1e3;
     if (clamped) b.max_h_mm = std::max(b.max_h_mm, h);

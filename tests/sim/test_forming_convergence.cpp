@@ -172,10 +172,10 @@ TEST(FormingConvergence, PyramidThinnestWallOfTheElasticStrainReadingHasNoMeshLi
   // it starts thicker and localises the same way. Measured (Dec 21, sixth session): face 0.5315 /
   // 0.3566 / 0.2843, patch 0.5719 / 0.3912 / 0.3846 at 1200 / 2400 / 4800 triangles (9600:
   // 0.1147, 0.3392; 19200: 0.1462, 0.2704). Margins far above the lattice's scatter (0.02-0.04).
+  Params p = test::small_machine();
+  p.yield_on_elastic_strain = 1;
   std::vector<WallThickness> runs;
   for (int n : {1200, 2400, 4800}) {
-    Params p = test::small_machine();
-    p.yield_on_elastic_strain = 1;
     runs.push_back(pyramid_wall(scaled_steps(n, 1.0), p));
     std::printf("elastic reading, %d triangles: thinnest 5 mm patch h/h0 %.4f, thinnest face %.4f\n", n,
                 runs.back().thinnest_patch, runs.back().thinnest_face);

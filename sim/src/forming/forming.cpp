@@ -348,7 +348,8 @@ FormingResult simulate_forming(const Mesh& mold, const Params& params, const Sim
       // more than max_glue_squeeze of its solved area: a vertex projected back from deep inside
       // the mold lands sideways, toward its glued neighbours (issue 10's relief: 1.00 -> 1.23 h0
       // in one gluing). settled_only: only the faces with no free corner left, which a re-solve
-      // cannot move; *squeeze: the largest fraction by which the gluing shrank a face looked at.
+      // cannot move; *squeeze (when given): the largest fraction by which the gluing shrank a
+      // face looked at.
       auto gluing_refused = [&](bool settled_only, double* squeeze) {
         bool refused = false;
         for (int f = 0; f < sheet.num_faces(); ++f) {
@@ -360,7 +361,7 @@ FormingResult simulate_forming(const Mesh& mold, const Params& params, const Sim
           }
           if (!touched || (settled_only && !settled)) continue;
           const double solved_area = face_area(sheet.F, f, x_solved), area = face_area(sheet.F, f, x1);
-          *squeeze = std::max(*squeeze, 1 - area / solved_area);
+          if (squeeze) *squeeze = std::max(*squeeze, 1 - area / solved_area);
           refused |= !admissible.face_admissible(f, x1) ||
                      (barrier && barrier->squeezed(f, x1) && !barrier->squeezed(f, x) && !barrier->squeezed(f, x_solved)) ||
                      (options.max_glue_squeeze > 0 && area < (1 - options.max_glue_squeeze) * solved_area);
@@ -394,9 +395,7 @@ FormingResult simulate_forming(const Mesh& mold, const Params& params, const Sim
         // A face whose corners are all glued now is final: if it is refused, so is the step (when
         // it can still be shortened), and the re-solve is not made (the 2.5K pyramid's first
         // vacuum attempt: 11 Newton iterations).
-        double settled_squeeze = 0;
-        if (options.refuse_collapsing_contact && ctl.dt * 0.5 >= ctl.dt_min && gluing_refused(true, &settled_squeeze))
-          break;
+        if (options.refuse_collapsing_contact && ctl.dt * 0.5 >= ctl.dt_min && gluing_refused(true, nullptr)) break;
         std::vector<bool> fixed2(nv);
         Eigen::VectorXd x_presc2 = x1;
         for (int v = 0; v < nv; ++v) fixed2[v] = sheet.state[v] != VertexState::kFree;
